@@ -1,0 +1,207 @@
+"""The 30 capsules of the paper and the physical model of each fill material.
+
+Fill weights are Table II of Eppe et al. (IROS 2018). The paper names the materials but not their grains;
+the grain models below are chosen from everyday facts, with the source of each number in a comment.
+Numbers marked "tuned" are set so that the synthesis sounds plausible and are not measurements.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+__all__ = [
+    "CAPSULES",
+    "CAPSULE_SHELL",
+    "MATERIALS",
+    "MATERIAL_MODELS",
+    "Capsule",
+    "MaterialModel",
+    "ShellModel",
+    "get_capsule",
+]
+
+MATERIALS: tuple[str, ...] = (
+    "coins", "glass", "gravel", "herbs", "nuts", "plastic", "rice", "sand", "stone", "sugar",
+)
+
+# Paper, Table II: fill weight in grams of samples 1, 2, 3.
+_FILL_WEIGHTS_G: dict[str, tuple[float, float, float]] = {
+    "coins": (20.7, 39.1, 61.8),
+    "glass": (6.3, 12.6, 18.9),
+    "gravel": (10.4, 20.4, 29.9),
+    "herbs": (1.0, 2.0, 3.0),
+    "nuts": (9.9, 20.1, 30.1),
+    "plastic": (1.7, 3.4, 5.2),
+    "rice": (4.5, 9.0, 13.5),
+    "sand": (8.0, 16.0, 24.1),
+    "stone": (4.5, 7.3, 10.8),
+    "sugar": (4.0, 8.0, 12.0),
+}
+
+
+@dataclass(frozen=True)
+class MaterialModel:
+    """What the simulator needs to know about one fill material.
+
+    Sizes are in metres, masses in kilograms, frequencies in Hz, decay times (T60) in seconds.
+    ``shape`` is the MuJoCo geom of a simulated grain: ``"sphere"``, ``"cylinder"`` (a disc or hex nut, size
+    = radius, half-height) or ``"box"`` (a shard, half-sizes).
+    """
+
+    name: str
+    shape: str
+    grain_size: tuple[float, ...]
+    grain_mass: float
+    density: float  # of the solid, kg/m^3
+    youngs_modulus: float  # Pa
+    poisson: float
+    restitution: float  # against the capsule's polypropylene wall
+    friction: float
+    mode_freqs: tuple[float, ...]  # the grain's own ringing modes
+    mode_t60: tuple[float, ...]
+    mode_jitter: float  # relative spread of mode frequencies from grain to grain
+    click_gain: float  # rigid-body radiation of the grain during contact, relative to the modes (tuned)
+    granular: bool = False  # too many grains to simulate: a stochastic layer renders them
+    grain_band: tuple[float, float] = (0.0, 0.0)  # granular layer: centre frequency (Hz) and Q
+
+    def grain_count(self, weight_g: float) -> int:
+        """Number of real grains in a fill of ``weight_g`` grams (at least 1)."""
+        return max(1, round(weight_g * 1e-3 / self.grain_mass))
+
+
+@dataclass(frozen=True)
+class ShellModel:
+    """The capsule: a hollow polypropylene cylinder with hemispherical ends."""
+
+    outer_diameter: float = 0.030  # paper: 3 cm
+    length: float = 0.050  # paper: 5 cm
+    wall: float = 0.001  # 1 mm, typical of thin-walled PP toy capsules
+    youngs_modulus: float = 1.5e9  # polypropylene, 1.3-1.8 GPa (MatWeb)
+    poisson: float = 0.42
+    density: float = 900.0  # polypropylene, 0.90 g/cm^3
+    # Ring (n = 2..6) bending modes of a thin cylinder, f_n = c h n(n^2-1) / (2 pi sqrt(12) R^2 sqrt(n^2+1))
+    # with c = sqrt(E / rho (1 - nu^2)) = 1.4 km/s, h = 1 mm, R = 14.5 mm: 0.75, 2.1, 4.1, 6.6, 9.7 kHz.
+    # The end caps stiffen the shell; we shift the family up by about 15 % (tuned).
+    mode_freqs: tuple[float, ...] = (870.0, 2400.0, 4700.0, 7600.0, 11200.0)
+    # PP loss factor eta ~ 0.05-0.1 (Ashby), T60 = 2.2 / (eta f); the grasping fingers add damping (tuned).
+    mode_t60: tuple[float, ...] = (0.030, 0.018, 0.011, 0.007, 0.005)
+    mode_gains: tuple[float, ...] = (0.35, 1.0, 0.8, 0.45, 0.25)  # tuned to the real NICO clip's spectrum
+
+    @property
+    def inner_radius(self) -> float:
+        return self.outer_diameter / 2 - self.wall
+
+    @property
+    def inner_half_length(self) -> float:
+        """Half-length of the straight part of the interior (the ends are hemispheres)."""
+        return self.length / 2 - self.outer_diameter / 2
+
+    @property
+    def inner_volume(self) -> float:
+        r, h = self.inner_radius, self.inner_half_length
+        return math.pi * r * r * 2 * h + 4 / 3 * math.pi * r**3
+
+
+CAPSULE_SHELL = ShellModel()
+
+
+def _sphere_mass(diameter: float, density: float) -> float:
+    return density * math.pi * diameter**3 / 6
+
+
+MATERIAL_MODELS: dict[str, MaterialModel] = {
+    # 1-cent euro coins: 2.30 g, 16.25 mm, 1.67 mm thick, copper-plated steel (European Central Bank).
+    # Kirchhoff plate theory puts the (2,0) mode of such a disc near 32 kHz, out of hearing; the audible ring
+    # of a small-coin clink is carried by three high modes with long decay (tuned).
+    "coins": MaterialModel(
+        "coins", "cylinder", (0.008125, 0.000835), 2.30e-3, 6650.0, 200e9, 0.29, 0.55, 0.3,
+        mode_freqs=(9600.0, 13800.0, 18900.0), mode_t60=(0.25, 0.18, 0.12), mode_jitter=0.01, click_gain=0.4,
+    ),
+    # Broken bottle glass, shards ~6 x 5 x 1.5 mm, soda-lime glass 2.5 g/cm^3, E = 70 GPa (MatWeb); the
+    # shards ring briefly at high frequencies (tuned), unlike gravel.
+    "glass": MaterialModel(
+        "glass", "box", (0.003, 0.0025, 0.00075), 2500.0 * 0.006 * 0.005 * 0.0015, 2500.0, 70e9, 0.22,
+        0.45, 0.4, mode_freqs=(7200.0, 11500.0, 16500.0), mode_t60=(0.035, 0.025, 0.018), mode_jitter=0.2,
+        click_gain=0.8,
+    ),
+    # Fine gravel, 4-6 mm (ISO 14688 fine gravel 2-6.3 mm), quartz 2.65 g/cm^3, E ~ 50 GPa; rock is lossy:
+    # short, dull clicks (tuned).
+    "gravel": MaterialModel(
+        "gravel", "sphere", (0.0025,), _sphere_mass(0.005, 2650.0), 2650.0, 50e9, 0.25, 0.4, 0.6,
+        mode_freqs=(6800.0, 10500.0, 15000.0), mode_t60=(0.012, 0.009, 0.007), mode_jitter=0.25,
+        click_gain=1.0,
+    ),
+    # Dried herbs (oregano): flakes of ~1.5 mg, bulk density ~0.15 g/cm^3, soft (E ~ 0.1 GPa): many, quiet,
+    # dull rustling. Rendered by the granular layer.
+    "herbs": MaterialModel(
+        "herbs", "sphere", (0.0003,), 1.5e-6, 400.0, 0.1e9, 0.3, 0.15, 0.8,
+        mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=0.0, granular=True, grain_band=(1800.0, 0.8),
+    ),
+    # The paper does not say which nuts; 30.1 g of edible nuts would fill ~50 cm^3, twice the capsule's
+    # 22 cm^3, so these are steel M4 hex nuts (ISO 4032: 7 mm across flats, 3.2 mm high, ~0.8 g).
+    "nuts": MaterialModel(
+        "nuts", "cylinder", (0.004, 0.0016), 0.8e-3, 7850.0, 200e9, 0.29, 0.5, 0.4,
+        mode_freqs=(11800.0, 16200.0, 21000.0), mode_t60=(0.09, 0.07, 0.05), mode_jitter=0.03, click_gain=0.5,
+    ),
+    # Plastic beads, 6 mm polystyrene (1.05 g/cm^3, E = 3 GPa): light, bright, fast-damped ticks (tuned).
+    "plastic": MaterialModel(
+        "plastic", "sphere", (0.003,), _sphere_mass(0.006, 1050.0), 1050.0, 3e9, 0.35, 0.6, 0.4,
+        mode_freqs=(5200.0, 8800.0, 13500.0), mode_t60=(0.008, 0.006, 0.004), mode_jitter=0.08,
+        click_gain=0.6,
+    ),
+    # Long-grain rice: ~25 mg a grain (7 x 2 x 2 mm), 1.45 g/cm^3, E ~ 3.5 GPa (cereal grain literature);
+    # a dry crisp tick with a resonance near 4-6 kHz (tuned).
+    "rice": MaterialModel(
+        "rice", "sphere", (0.0018,), 25e-6, 1450.0, 3.5e9, 0.3, 0.45, 0.5,
+        mode_freqs=(4300.0, 6100.0, 9400.0), mode_t60=(0.006, 0.005, 0.004), mode_jitter=0.1, click_gain=0.7,
+    ),
+    # Sand: quartz grains 0.1-1 mm (Wentworth), median 0.3 mm, 2.65 g/cm^3: ~0.04 mg a grain; a hiss.
+    "sand": MaterialModel(
+        "sand", "sphere", (0.00015,), _sphere_mass(0.0003, 2650.0), 2650.0, 70e9, 0.17, 0.3, 0.6,
+        mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=0.0, granular=True, grain_band=(5200.0, 1.2),
+    ),
+    # Pebbles ~12 mm, 2-3 g each (granite 2.7 g/cm^3): few, heavy, hard clacks.
+    "stone": MaterialModel(
+        "stone", "sphere", (0.006,), _sphere_mass(0.012, 2700.0), 2700.0, 60e9, 0.25, 0.45, 0.6,
+        mode_freqs=(5400.0, 8900.0, 13100.0), mode_t60=(0.010, 0.008, 0.006), mode_jitter=0.2, click_gain=1.0,
+    ),
+    # Granulated sugar: sucrose crystals 0.5-0.8 mm, 1.59 g/cm^3, ~0.35 mg each; a hiss close to sand's.
+    "sugar": MaterialModel(
+        "sugar", "sphere", (0.0003,), 1590.0 * 0.0006**3, 1590.0, 30e9, 0.3, 0.3, 0.6,
+        mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=0.0, granular=True, grain_band=(4600.0, 1.0),
+    ),
+}
+
+
+@dataclass(frozen=True)
+class Capsule:
+    """One of the 30 capsules: ``id`` is ``"<material>-<sample>"`` with sample 1, 2 or 3."""
+
+    id: str
+    material: str
+    weight_g: float
+
+    @property
+    def model(self) -> MaterialModel:
+        return MATERIAL_MODELS[self.material]
+
+
+CAPSULES: tuple[Capsule, ...] = tuple(
+    Capsule(f"{material}-{sample + 1}", material, weight)
+    for material in MATERIALS
+    for sample, weight in enumerate(_FILL_WEIGHTS_G[material])
+)
+_BY_ID = {capsule.id: capsule for capsule in CAPSULES}
+
+
+def get_capsule(capsule_or_id: Capsule | str) -> Capsule:
+    """Return the capsule with this id (a :class:`Capsule` passes through); unknown ids list the valid ones."""
+    if isinstance(capsule_or_id, Capsule):
+        return capsule_or_id
+    try:
+        return _BY_ID[capsule_or_id]
+    except (KeyError, TypeError):
+        raise ValueError(
+            f"unknown capsule {capsule_or_id!r}; valid ids: {', '.join(_BY_ID)}"
+        ) from None

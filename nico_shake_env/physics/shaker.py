@@ -1,0 +1,173 @@
+"""Stepping the arm and the contents, and logging what the synthesis needs: contacts and the arm's path."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from .scene import Scene
+from .trajectory import ELBOW_LOW_DEG, ServoPlan
+
+__all__ = ["PhysicsLog", "Shaker", "interior_distance"]
+
+SETTLE_S = 0.3  # after a handover the contents fall to rest before the first shake
+GRASP_TILT_DEG = 6.0  # the operator's hand-over is never the same: capsule tilt in the fingers
+GRASP_OFFSET_M = 0.003
+
+
+@dataclass(frozen=True)
+class PhysicsLog:
+    """What happened at each of ``steps`` physics steps of ``dt`` seconds.
+
+    Attributes
+    ----------
+    elbow, wrist, elbow_speed : np.ndarray [shape=(steps,)]
+        Joint angles (rad) and the elbow's angular speed (rad/s), as simulated.
+    capsule_pos : np.ndarray [shape=(steps, 3)]
+        Capsule centre in the head frame (m).
+    grain_speed : np.ndarray [shape=(steps, n)]
+        Speed of each proxy grain relative to the capsule (m/s).
+    contact_step, contact_a, contact_b, contact_force : np.ndarray [shape=(contacts,)]
+        Every active contact at every step: its step, the proxy grain indices (``b == -1`` is the shell)
+        and the normal force (N).
+    """
+
+    dt: float
+    elbow: np.ndarray
+    wrist: np.ndarray
+    elbow_speed: np.ndarray
+    capsule_pos: np.ndarray
+    grain_speed: np.ndarray
+    contact_step: np.ndarray
+    contact_a: np.ndarray
+    contact_b: np.ndarray
+    contact_force: np.ndarray
+
+    @property
+    def steps(self) -> int:
+        return len(self.elbow)
+
+
+def interior_distance(points: np.ndarray, radius: float, half_length: float) -> np.ndarray:
+    """Signed distance (m) of points (n, 3) in the capsule frame to its interior surface; < 0 is inside."""
+    z = np.clip(points[:, 2], -half_length, half_length)
+    return np.linalg.norm(points - np.stack([0 * z, 0 * z, z], axis=1), axis=1) - radius
+
+
+class Shaker:
+    """Owns the MuJoCo data of one scene: hand-over (placing the contents) and shaking."""
+
+    def __init__(self, scene: Scene) -> None:
+        self.scene = scene
+        m = scene.model
+        self.data = mujoco.MjData(m)
+        self._capsule_pos0 = m.body_pos[scene.capsule_body].copy()
+        self._capsule_quat0 = m.body_quat[scene.capsule_body].copy()
+        lut = np.full(m.ngeom, -2, dtype=np.int64)
+        lut[scene.particle_geoms] = np.arange(len(scene.particle_geoms))
+        lut[scene.shell_geoms] = -1
+        self._geom_lut = lut
+        self._lin_dofs = (scene.particle_dof[:, None] + np.arange(3)).ravel()
+
+    @property
+    def wrist_rad(self) -> float:
+        return float(self.data.qpos[self.scene.wrist_qpos])
+
+    def handover(self, rng: np.random.Generator) -> None:
+        """Put the capsule in the hand anew (random grasp), scatter its contents inside and let them settle."""
+        scene, m, d = self.scene, self.scene.model, self.data
+        axis_roll = rng.uniform(0, 2 * np.pi)
+        tilt = np.radians(rng.normal(0, GRASP_TILT_DEG, size=2))
+        q = np.zeros(4)
+        mujoco.mju_euler2Quat(q, np.array([tilt[0], tilt[1], axis_roll]), "xyz")
+        out = np.zeros(4)
+        mujoco.mju_mulQuat(out, self._capsule_quat0, q)
+        m.body_quat[scene.capsule_body] = out
+        m.body_pos[scene.capsule_body] = self._capsule_pos0 + rng.normal(0, GRASP_OFFSET_M / 2, size=3)
+        mujoco.mj_resetData(m, d)
+        d.qpos[scene.elbow_qpos] = np.radians(ELBOW_LOW_DEG)
+        d.ctrl[:] = [np.radians(ELBOW_LOW_DEG), 0.0]
+        mujoco.mj_kinematics(m, d)
+        centre = d.xpos[scene.capsule_body].copy()
+        rot = d.xmat[scene.capsule_body].reshape(3, 3).copy()
+        for i, local in enumerate(self._scatter(rng)):
+            adr = scene.particle_qpos[i]
+            d.qpos[adr : adr + 3] = centre + rot @ local
+            quat = rng.normal(size=4)
+            d.qpos[adr + 3 : adr + 7] = quat / np.linalg.norm(quat)
+        mujoco.mj_forward(m, d)
+        for _ in range(int(SETTLE_S / m.opt.timestep)):
+            mujoco.mj_step(m, d)
+
+    def _scatter(self, rng: np.random.Generator) -> np.ndarray:
+        """Non-overlapping random centres (n, 3) for the proxies in the capsule frame."""
+        c, shell = self.scene.contents, self.scene.shell
+        r = c.proxy_radius
+        room_r = max(shell.inner_radius - r, 1e-4)
+        points: list[np.ndarray] = []
+        for _ in range(20_000):
+            p = rng.uniform(-1, 1, size=3) * np.array([room_r, room_r, shell.inner_half_length + room_r])
+            if interior_distance(p[None], room_r, shell.inner_half_length)[0] <= 0 and all(
+                np.linalg.norm(p - q) >= 2 * r for q in points
+            ):
+                points.append(p)
+                if len(points) == c.n_proxies:
+                    return np.array(points)
+        raise RuntimeError(f"cannot place {c.n_proxies} proxies of radius {r} m in the capsule")
+
+    def grain_positions(self) -> np.ndarray:
+        """Proxy centres (n, 3) in the capsule frame."""
+        d, s = self.data, self.scene
+        rot = d.xmat[s.capsule_body].reshape(3, 3)
+        return (d.xpos[s.particle_bodies] - d.xpos[s.capsule_body]) @ rot
+
+    def run(self, plan: ServoPlan) -> PhysicsLog:
+        """Track ``plan`` and log every step (the pre-roll included)."""
+        m, d, s = self.scene.model, self.data, self.scene
+        steps = len(plan.elbow)
+        n = len(s.particle_bodies)
+        elbow = np.empty(steps)
+        wrist = np.empty(steps)
+        elbow_speed = np.empty(steps)
+        capsule = np.empty((steps, 3))
+        grain_vel = np.empty((steps, n, 3))
+        c_step, c_a, c_b, c_f = [], [], [], []
+        lut, lin, cap = self._geom_lut, self._lin_dofs, s.capsule_body
+        start = d.xpos[cap].copy()
+        for k in range(steps):
+            d.ctrl[0] = plan.elbow[k]
+            d.ctrl[1] = plan.wrist[k]
+            mujoco.mj_step(m, d)
+            elbow[k] = d.qpos[s.elbow_qpos]
+            wrist[k] = d.qpos[s.wrist_qpos]
+            elbow_speed[k] = d.qvel[s.elbow_qpos]
+            capsule[k] = d.xpos[cap]
+            grain_vel[k] = d.qvel[lin].reshape(n, 3)
+            ncon = d.ncon
+            if ncon:
+                geom = d.contact.geom
+                a, b = lut[geom[:, 0]], lut[geom[:, 1]]
+                keep = (a >= -1) & (b >= -1)
+                if keep.any():
+                    a, b = a[keep], b[keep]
+                    adr = d.contact.efc_address[keep]
+                    force = d.efc_force[adr]  # elliptic cones: a contact's first row is its normal force
+                    flip = a < b  # the grain first, the shell (-1) or the lower grain second
+                    a, b = np.where(flip, b, a), np.where(flip, a, b)
+                    c_step.append(np.full(len(a), k))
+                    c_a.append(a)
+                    c_b.append(b)
+                    c_f.append(force)
+        capsule_vel = np.diff(np.vstack([start, capsule]), axis=0) / m.opt.timestep
+        grain_speed = np.linalg.norm(grain_vel - capsule_vel[:, None, :], axis=2)
+
+        def cat(parts, dtype):
+            return np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype)
+
+        return PhysicsLog(
+            dt=m.opt.timestep, elbow=elbow, wrist=wrist, elbow_speed=elbow_speed, capsule_pos=capsule,
+            grain_speed=grain_speed, contact_step=cat(c_step, np.int64), contact_a=cat(c_a, np.int64),
+            contact_b=cat(c_b, np.int64), contact_force=cat(c_f, np.float64),
+        )
