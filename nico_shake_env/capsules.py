@@ -82,11 +82,11 @@ class ShellModel:
     density: float = 900.0  # polypropylene, 0.90 g/cm^3
     # Ring (n = 2..6) bending modes of a thin cylinder, f_n = c h n(n^2-1) / (2 pi sqrt(12) R^2 sqrt(n^2+1))
     # with c = sqrt(E / rho (1 - nu^2)) = 1.4 km/s, h = 1 mm, R = 14.5 mm: 0.75, 2.1, 4.1, 6.6, 9.7 kHz.
-    # The end caps stiffen the shell; we shift the family up by about 15 % (tuned).
-    mode_freqs: tuple[float, ...] = (870.0, 2400.0, 4700.0, 7600.0, 11200.0)
+    # The hemispherical end caps add a mode between n = 2 and n = 3, near 1.45 kHz (tuned).
+    mode_freqs: tuple[float, ...] = (750.0, 1450.0, 2100.0, 4100.0, 6600.0, 9700.0)
     # PP loss factor eta ~ 0.05-0.1 (Ashby), T60 = 2.2 / (eta f); the grasping fingers add damping (tuned).
-    mode_t60: tuple[float, ...] = (0.030, 0.018, 0.011, 0.007, 0.005)
-    mode_gains: tuple[float, ...] = (0.35, 1.0, 0.8, 0.45, 0.25)  # tuned to the real NICO clip's spectrum
+    mode_t60: tuple[float, ...] = (0.035, 0.025, 0.02, 0.012, 0.008, 0.006)
+    mode_gains: tuple[float, ...] = (0.3, 0.9, 1.0, 0.8, 0.6, 0.35)  # tuned to the real NICO clip's spectrum
 
     @property
     def inner_radius(self) -> float:

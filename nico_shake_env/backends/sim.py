@@ -1,0 +1,164 @@
+"""The simulated NICO: MuJoCo shakes the capsule, the contacts of its contents make the sound.
+
+Per shake: servo references -> MuJoCo (arm + shell + proxy grains) -> impacts -> modal and granular
+synthesis at the capsule -> the two ears (KEMAR HRIRs, near-field level and delay) -> office reverb ->
+servo ego noise, office background and, at ``noise_gain`` g, external noise mixed in as the paper did.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..audio.binaural import spatialize
+from ..audio.granular import render_granular
+from ..audio.modal import GrainVoice, grain_impacts, render_modes
+from ..audio.noise import NoiseBank, ego_noise, mix_external, office_background
+from ..audio.room import RoomBank, add_room
+from ..capsules import Capsule, get_capsule
+from ..commands import ShakeCommand
+from ..physics.impacts import extract_impacts
+from ..physics.scene import build_scene
+from ..physics.shaker import Shaker
+from ..physics.trajectory import plan_shakes
+from ..recording import SAMPLE_RATE, Recording
+
+__all__ = ["SimBackend"]
+
+PASCAL_PER_NEWTON = 0.0036  # modal force at the capsule -> signal units (tuned: coins-2 peaks near -10 dBFS)
+EGO_LEVEL = 0.0015  # servo ego noise, signal RMS at full no-load speed (tuned to the real NICO clip)
+BACKGROUND_LEVEL = 0.0004  # office background RMS, about -68 dBFS
+
+
+@dataclass
+class _Handover:
+    """What stays fixed while the capsule is in the hand."""
+
+    capsule: Capsule
+    shaker: Shaker
+    voice: GrainVoice
+    shell_t60_scale: float
+    room: int
+
+
+class SimBackend:
+    """The embedded default backend.
+
+    Parameters
+    ----------
+    seed : int, optional
+        Seeds the Generator used when ``load`` is given none.
+    noise_gain : float
+        External noise mixing gain g in [0, 1] (the paper's gain factor); 0 mixes in nothing.
+    noise_dir : path, optional
+        Folder of noise clips for ``noise_gain`` (default: the shipped ``recordings/noise``).
+    ego_noise, background : bool
+        Servo and office noise on or off.
+    """
+
+    name = "sim"
+    sample_rate = SAMPLE_RATE
+
+    def __init__(
+        self,
+        seed: int | None = None,
+        *,
+        noise_gain: float = 0.0,
+        noise_dir: str | Path | None = None,
+        ego_noise: bool = True,
+        background: bool = True,
+    ) -> None:
+        if not 0.0 <= noise_gain <= 1.0:
+            raise ValueError(f"noise_gain must be in [0, 1], got {noise_gain!r}")
+        self._rng = np.random.default_rng(seed)
+        self.noise_gain = float(noise_gain)
+        self._noise = (NoiseBank(noise_dir) if noise_dir else NoiseBank.default()) if noise_gain > 0 else None
+        self._ego = ego_noise
+        self._background = background
+        self._scenes: dict[str, object] = {}
+        self._state: _Handover | None = None
+        self.timings: dict[str, float] = {}  # wall seconds per stage of the last shake (for benchmarks)
+
+    @property
+    def capsule(self) -> Capsule | None:
+        return self._state.capsule if self._state else None
+
+    def load(self, capsule_or_id: Capsule | str, rng: np.random.Generator | None = None) -> None:
+        """Hand ``capsule`` to the robot: a new grasp, new grain arrangement and new draws from ``rng``."""
+        capsule = get_capsule(capsule_or_id)
+        if rng is not None:
+            self._rng = rng
+        rng = self._rng
+        if capsule.id not in self._scenes:
+            self._scenes[capsule.id] = build_scene(capsule)
+        shaker = Shaker(self._scenes[capsule.id])
+        shaker.handover(rng)
+        self._state = _Handover(
+            capsule=capsule,
+            shaker=shaker,
+            voice=GrainVoice.draw(shaker.scene.contents, rng),
+            shell_t60_scale=float(rng.uniform(0.7, 1.3)),  # how firmly the fingers damp the shell
+            room=int(rng.integers(len(RoomBank.load_default().rir))),
+        )
+
+    def shake(self, command: ShakeCommand) -> Recording:
+        """Shake the loaded capsule as ``command`` says; the contents keep their state between calls."""
+        if self._state is None:
+            raise RuntimeError("SimBackend.shake called before load(capsule)")
+        st, rng, sr = self._state, self._rng, self.sample_rate
+        shaker = st.shaker
+        dt = shaker.scene.model.opt.timestep
+        clock = time.perf_counter()
+        plan = plan_shakes(command, wrist_now_rad=shaker.wrist_rad, dt=dt, rng=rng)
+        log = shaker.run(plan)
+        clock = self._lap("physics", clock)
+        start = plan.preroll
+        n = int(round((log.steps - start) * dt * sr))
+        contents = shaker.scene.contents
+        impacts = extract_impacts(log, contents.proxy_mass, start_step=start)
+        if contents.material.granular:
+            source = render_granular(
+                impacts, contents, log.grain_speed[start:].mean(axis=1), dt, shaker.scene.shell, rng,
+                shell_t60_scale=st.shell_t60_scale, n_samples=n, sample_rate=sr,
+            )
+        else:
+            single = grain_impacts(impacts, contents, shaker.scene.shell, rng)
+            source = render_modes(
+                single, st.voice, shaker.scene.shell, shell_t60_scale=st.shell_t60_scale, n_samples=n,
+                sample_rate=sr, click_gain=contents.material.click_gain,
+            )
+        clock = self._lap("synthesis", clock)
+        audio = spatialize(source * PASCAL_PER_NEWTON, log.capsule_pos[start:], sr)
+        audio = add_room(audio, st.room)
+        clock = self._lap("ears_and_room", clock)
+        if self._ego:
+            audio += EGO_LEVEL * ego_noise(np.abs(log.elbow_speed[start:]), n, sr, rng)
+        if self._background:
+            audio += office_background(n, sr, rng, level=BACKGROUND_LEVEL)
+        if self._noise is not None:
+            audio = mix_external(audio, self._noise.sample(n, rng), self.noise_gain)
+        self._lap("noise", clock)
+        steps = plan.shake_starts - start
+        bounds = np.minimum(np.round(steps * dt * sr).astype(int), n)
+        times = np.arange(log.steps - start) * dt
+        return Recording(
+            audio=np.ascontiguousarray(audio, dtype=np.float32),
+            sample_rate=sr,
+            segments=tuple((int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True)),
+            command=command,
+            joints={"l_elbow_y": np.degrees(log.elbow[start:]), "l_wrist_z": np.degrees(log.wrist[start:])},
+            joint_times_s=times,
+            capsule_id=st.capsule.id,
+        )
+
+    def _lap(self, stage: str, since: float) -> float:
+        now = time.perf_counter()
+        self.timings[stage] = now - since
+        return now
+
+    def close(self) -> None:
+        self._state = None
+        self._scenes.clear()
