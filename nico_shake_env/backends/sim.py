@@ -28,7 +28,7 @@ from ..recording import SAMPLE_RATE, Recording
 
 __all__ = ["SimBackend"]
 
-PASCAL_PER_NEWTON = 0.0036  # modal force at the capsule -> signal units (tuned: coins-2 peaks near -10 dBFS)
+PASCAL_PER_NEWTON = 0.0012  # modal force at the capsule -> signal units (tuned: coins-3 peaks near -3 dBFS)
 EGO_LEVEL = 0.0015  # servo ego noise, signal RMS at full no-load speed (tuned to the real NICO clip)
 BACKGROUND_LEVEL = 0.0004  # office background RMS, about -68 dBFS
 

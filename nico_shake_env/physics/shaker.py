@@ -106,15 +106,17 @@ class Shaker:
         c, shell = self.scene.contents, self.scene.shell
         r = c.proxy_radius
         room_r = max(shell.inner_radius - r, 1e-4)
-        points: list[np.ndarray] = []
-        for _ in range(20_000):
-            p = rng.uniform(-1, 1, size=3) * np.array([room_r, room_r, shell.inner_half_length + room_r])
-            if interior_distance(p[None], room_r, shell.inner_half_length)[0] <= 0 and all(
-                np.linalg.norm(p - q) >= 2 * r for q in points
-            ):
-                points.append(p)
-                if len(points) == c.n_proxies:
-                    return np.array(points)
+        box = np.array([room_r, room_r, shell.inner_half_length + room_r])
+        for _ in range(200):  # random sequential placement, restarted when it jams
+            points: list[np.ndarray] = []
+            for _ in range(c.n_proxies * 300):
+                p = rng.uniform(-1, 1, size=3) * box
+                if interior_distance(p[None], room_r, shell.inner_half_length)[0] <= 0 and all(
+                    np.linalg.norm(p - q) >= 2 * r for q in points
+                ):
+                    points.append(p)
+                    if len(points) == c.n_proxies:
+                        return np.array(points)
         raise RuntimeError(f"cannot place {c.n_proxies} proxies of radius {r} m in the capsule")
 
     def grain_positions(self) -> np.ndarray:

@@ -11,8 +11,8 @@
   <default>
     <default class="nico">
       <geom contype="0" conaffinity="0" group="1" rgba="0.92 0.92 0.90 1"/>
-      <!-- Dynamixel MX-64: stall torque 6.0 Nm at 12 V; tracking gains give a ~10 Hz servo bandwidth. -->
-      <position kp="60" kv="1.6" forcerange="-6 6"/>
+      <!-- Dynamixel MX-64: stall torque 6.0 Nm at 12 V; tracking gains give a ~30 Hz servo bandwidth. -->
+      <position kp="250" kv="2.5" forcerange="-6 6"/>
       <default class="visual">
         <geom contype="0" conaffinity="0" group="2"/>
       </default>
