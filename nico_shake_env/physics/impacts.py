@@ -61,7 +61,8 @@ def extract_impacts(
     b = key[onset] % 1024 - 1
     m_eff = np.where(b < 0, proxy_mass, proxy_mass / 2)
     speed = impulse / m_eff - GRAVITY * window * log.dt
-    keep = (speed >= min_speed) & (step[onset] >= start_step)
+    # A contact present at the log's first step was made before it: a continuing contact, not an onset.
+    keep = (speed >= min_speed) & (step[onset] >= start_step) & (step[onset] > 0)
     t = (step[onset][keep] - start_step) * log.dt
     order = np.argsort(t, kind="stable")
     return Impacts(t[order], a[keep][order], b[keep][order], speed[keep][order])

@@ -56,6 +56,7 @@ class Scene:
     contents: Contents
     shell: ShellModel
     capsule_body: int
+    capsule_pose: tuple[np.ndarray, np.ndarray]  # nominal (pos, quat) in the hand; hand-overs vary it
     particle_bodies: np.ndarray  # (n,) body ids
     particle_geoms: np.ndarray  # (n,) geom ids
     particle_qpos: np.ndarray  # (n,) qpos address of each free joint
@@ -156,6 +157,7 @@ def build_scene(capsule: Capsule, *, shell: ShellModel = CAPSULE_SHELL, max_prox
         contents=contents,
         shell=shell,
         capsule_body=capsule_body,
+        capsule_pose=(model.body_pos[capsule_body].copy(), model.body_quat[capsule_body].copy()),
         particle_bodies=np.array([b.id for b in grains]),
         particle_geoms=np.array([model.geom(f"grain_{i}").id for i in range(contents.n_proxies)]),
         particle_qpos=np.array([model.jnt_qposadr[b.jntadr[0]] for b in grains]),

@@ -12,7 +12,7 @@ from .trajectory import ELBOW_LOW_DEG, ServoPlan
 
 __all__ = ["PhysicsLog", "Shaker", "interior_distance"]
 
-SETTLE_S = 0.3  # after a handover the contents fall to rest before the first shake
+SETTLE_S = 0.5  # after a handover the contents fall to rest before the first shake
 GRASP_TILT_DEG = 6.0  # the operator's hand-over is never the same: capsule tilt in the fingers
 GRASP_OFFSET_M = 0.003
 
@@ -63,8 +63,6 @@ class Shaker:
         self.scene = scene
         m = scene.model
         self.data = mujoco.MjData(m)
-        self._capsule_pos0 = m.body_pos[scene.capsule_body].copy()
-        self._capsule_quat0 = m.body_quat[scene.capsule_body].copy()
         lut = np.full(m.ngeom, -2, dtype=np.int64)
         lut[scene.particle_geoms] = np.arange(len(scene.particle_geoms))
         lut[scene.shell_geoms] = -1
@@ -83,9 +81,9 @@ class Shaker:
         q = np.zeros(4)
         mujoco.mju_euler2Quat(q, np.array([tilt[0], tilt[1], axis_roll]), "xyz")
         out = np.zeros(4)
-        mujoco.mju_mulQuat(out, self._capsule_quat0, q)
+        mujoco.mju_mulQuat(out, scene.capsule_pose[1], q)
         m.body_quat[scene.capsule_body] = out
-        m.body_pos[scene.capsule_body] = self._capsule_pos0 + rng.normal(0, GRASP_OFFSET_M / 2, size=3)
+        m.body_pos[scene.capsule_body] = scene.capsule_pose[0] + rng.normal(0, GRASP_OFFSET_M / 2, size=3)
         mujoco.mj_resetData(m, d)
         d.qpos[scene.elbow_qpos] = np.radians(ELBOW_LOW_DEG)
         d.ctrl[:] = [np.radians(ELBOW_LOW_DEG), 0.0]

@@ -1,0 +1,147 @@
+"""The simulated NICO: physical sense checks, determinism, containment and bad input.
+
+Each check is a measurement on the simulator's output, averaged over a few hand-overs where one shake is
+noisy by design. Noise sources are switched off where they would mask what is measured.
+"""
+
+import numpy as np
+import pytest
+
+from nico_shake_env import ShakeCommand, get_capsule
+from nico_shake_env.audio.modal import GrainVoice, grain_impacts, render_modes
+from nico_shake_env.backends import SimBackend
+from nico_shake_env.physics.impacts import extract_impacts
+from nico_shake_env.physics.scene import build_scene
+from nico_shake_env.physics.shaker import Shaker, interior_distance
+from nico_shake_env.physics.trajectory import ServoPlan, plan_shakes
+
+
+def _rms_db(audio: np.ndarray) -> float:
+    return float(10 * np.log10(np.mean(audio.astype(np.float64) ** 2) + 1e-30))
+
+
+@pytest.fixture(scope="module")
+def quiet():
+    backend = SimBackend(seed=3, ego_noise=False, background=False)
+    yield backend
+    backend.close()
+
+
+def _mean_over_handovers(backend, capsule_id, command, stat, n=3):
+    values = []
+    for _ in range(n):
+        backend.load(capsule_id)
+        values.append(stat(backend.shake(command).audio))
+    return float(np.mean(values))
+
+
+def test_recording_contract():
+    backend = SimBackend(seed=0)
+    backend.load("rice-2")
+    rec = backend.shake(ShakeCommand(90, 1.5, 3))
+    assert rec.audio.dtype == np.float32 and rec.audio.shape[1] == 2 and rec.sample_rate == 48000
+    assert len(rec.segments) == 3 and rec.segments[0][0] == 0 and rec.segments[-1][1] == len(rec.audio)
+    assert len(rec.audio) == pytest.approx(2.0 * 48000, rel=0.01)  # strokes last whole physics steps
+    elbow = rec.joints["l_elbow_y"]
+    assert elbow.min() < 92 and elbow.max() > 112  # NICO's demo stroke, 89 -> 116 degrees
+    assert np.allclose(rec.joints["l_wrist_z"][-10:], 90, atol=3)
+    assert np.isfinite(rec.audio).all() and np.abs(rec.audio).max() < 1.0
+    assert rec.capsule_id == "rice-2"
+
+
+@pytest.mark.parametrize("material", ["coins", "gravel", "sand"])
+def test_heavier_fills_are_louder(quiet, material):
+    command = ShakeCommand(0, 1.5, 2)
+    light = _mean_over_handovers(quiet, f"{material}-1", command, _rms_db)
+    heavy = _mean_over_handovers(quiet, f"{material}-3", command, _rms_db)
+    assert heavy > light + 1.5
+
+
+def test_still_arm_makes_no_impacts():
+    scene = build_scene(get_capsule("coins-3"))
+    shaker = Shaker(scene)
+    shaker.handover(np.random.default_rng(0))
+    hold = np.full(500, shaker.data.qpos[scene.elbow_qpos])
+    log = shaker.run(ServoPlan(hold, np.zeros(500), 0, np.array([0, 500])))
+    impacts = extract_impacts(log, scene.contents.proxy_mass)
+    assert len(impacts) == 0
+    rng = np.random.default_rng(0)
+    single = grain_impacts(impacts, scene.contents, scene.shell, rng)
+    audio = render_modes(single, GrainVoice.draw(scene.contents, rng), scene.shell, shell_t60_scale=1.0,
+                         n_samples=48000, sample_rate=48000, click_gain=1.0)
+    assert not audio.any()  # what is left in a recording of a still arm is the background alone
+
+
+def _ring_ms(audio: np.ndarray) -> float:
+    """Time (ms) for the smoothed energy to fall 30 dB after its peak."""
+    env = np.convolve(audio[:, 0].astype(np.float64) ** 2, np.ones(48) / 48, "same")
+    k = int(env.argmax())
+    below = np.flatnonzero(env[k:] < env[k] * 1e-3)
+    return (below[0] if len(below) else len(env) - k) / 48.0
+
+
+def test_coins_ring_longer_than_sand(quiet):
+    command = ShakeCommand(0, 1.0, 1)
+    assert _mean_over_handovers(quiet, "coins-2", command, _ring_ms) > 1.5 * _mean_over_handovers(
+        quiet, "sand-2", command, _ring_ms)
+
+
+def test_wrist_angle_changes_the_sound(quiet):
+    import librosa
+
+    def centroid(audio):
+        return float(librosa.feature.spectral_centroid(y=audio[:, 0], sr=48000).mean())
+
+    at0 = [_mean_over_handovers(quiet, "coins-2", ShakeCommand(0, 1.0, 1), centroid, n=1) for _ in range(5)]
+    at90 = [_mean_over_handovers(quiet, "coins-2", ShakeCommand(90, 1.0, 1), centroid, n=1) for _ in range(5)]
+    spread = max(np.std(at0), np.std(at90))
+    assert abs(np.mean(at0) - np.mean(at90)) > spread
+
+
+def test_same_seed_same_audio_bit_for_bit():
+    def record(seed):
+        backend = SimBackend(seed=seed, noise_gain=0.1)
+        backend.load("glass-2")
+        return backend.shake(ShakeCommand(45, 1.0, 2)).audio
+
+    a, b, c = record(7), record(7), record(8)
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, c)
+
+
+def test_load_uses_the_given_generator():
+    backend = SimBackend(seed=0)
+    backend.load("nuts-1", rng=np.random.default_rng(5))
+    a = backend.shake(ShakeCommand(0, 1.0, 1)).audio
+    backend.load("nuts-1", rng=np.random.default_rng(5))
+    assert np.array_equal(a, backend.shake(ShakeCommand(0, 1.0, 1)).audio)
+
+
+@pytest.mark.parametrize("capsule_id", ["coins-1", "rice-3", "sand-3", "stone-3", "plastic-3"])
+def test_contents_never_leave_the_capsule(capsule_id):
+    scene = build_scene(get_capsule(capsule_id))
+    shaker = Shaker(scene)
+    rng = np.random.default_rng(11)
+    shaker.handover(rng)
+    for angle, frequency in ((0, 2.0), (90, 2.0), (45, 0.5)):
+        plan = plan_shakes(ShakeCommand(angle, frequency, 2), wrist_now_rad=shaker.wrist_rad,
+                           dt=scene.model.opt.timestep, rng=rng)
+        shaker.run(plan)
+        inside = interior_distance(shaker.grain_positions(), scene.shell.inner_radius, scene.shell.inner_half_length)
+        assert (inside <= 0).all()
+    assert all(w.number == 0 for w in shaker.data.warning)
+
+
+def test_bad_input():
+    backend = SimBackend(seed=0)
+    with pytest.raises(RuntimeError, match="before load"):
+        backend.shake(ShakeCommand())
+    with pytest.raises(ValueError, match="valid ids"):
+        backend.load("coins-4")
+    with pytest.raises(ValueError, match="noise_gain"):
+        SimBackend(noise_gain=1.5)
+
+
+def test_empty_noise_folder_is_named(tmp_path):
+    with pytest.raises((ValueError, FileNotFoundError), match=str(tmp_path)):
+        SimBackend(noise_gain=0.1, noise_dir=tmp_path)
