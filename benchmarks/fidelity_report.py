@@ -43,6 +43,10 @@ def as_real_clip(audio: np.ndarray, sample_rate: int) -> np.ndarray:
     return mono[:10_000]
 
 
+def _row(name: str, bands: np.ndarray, deviation: str, crest: float) -> str:
+    return f"{name:10s} " + " ".join(f"{v:10.1f}" for v in bands) + f"  {deviation:>11s} {crest:6.1f}"
+
+
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--real", type=Path, default=DEFAULT_REAL)
@@ -51,7 +55,7 @@ def main(argv: list[str] | None = None) -> dict:
     real, sr = sf.read(args.real, dtype="float32")
     real_bands = band_shares_db(real if real.ndim == 1 else real.mean(axis=1))
     print(f"{'clip':10s} " + " ".join(f"{lo}-{hi}".rjust(10) for lo, hi in BANDS_HZ) + "  max|d| 1-8k  crest")
-    print(f"{'real':10s} " + " ".join(f"{v:10.1f}" for v in real_bands) + f"  {'':11s} {crest_factor(real):6.1f}")
+    print(_row("real", real_bands, "", crest_factor(real)))
     backend = SimBackend(seed=args.seed)
     rows = {}
     for material in MATERIALS:
@@ -61,7 +65,7 @@ def main(argv: list[str] | None = None) -> dict:
         bands = band_shares_db(clip)
         dev = float(np.abs(bands - real_bands)[COMPARED].max())
         rows[material] = {"bands_db": bands.tolist(), "max_dev_db": dev, "crest": crest_factor(clip)}
-        print(f"{material:10s} " + " ".join(f"{v:10.1f}" for v in bands) + f"  {dev:11.1f} {rows[material]['crest']:6.1f}")
+        print(_row(material, bands, f"{dev:.1f}", rows[material]["crest"]))
     backend.close()
     median = sorted(rows, key=lambda m: rows[m]["max_dev_db"])[len(rows) // 2]
     print(f"median material by deviation: {median}: max band deviation {rows[median]['max_dev_db']:.1f} dB "

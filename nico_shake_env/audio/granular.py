@@ -16,7 +16,7 @@ from scipy import signal as sps
 from ..capsules import ShellModel
 from ..physics.impacts import Impacts
 from ..physics.scene import Contents
-from .modal import resonate
+from .modal import ring_shell
 
 __all__ = ["render_granular"]
 
@@ -49,19 +49,20 @@ def render_granular(
     n_grains = contents.grains_per_proxy * contents.n_proxies
     rate = FLOW_RATE * n_grains * speed  # collisions per second
     amplitude = speed.copy()
+    span = int(8 * BURST_DECAY_S * sr)  # a burst has died away (-70 dB) after eight decay times
+    env = np.exp(-np.arange(span) / (BURST_DECAY_S * sr))
     for t0, v in zip(impacts.time_s, impacts.speed, strict=True):
         i0 = int(t0 * sr)
         if i0 >= n_samples:
             continue
-        env = np.exp(-(t[i0:] - t[i0]) / BURST_DECAY_S)
-        burst = BURST_SHARE * contents.grains_per_proxy / BURST_DECAY_S * env
-        amplitude[i0:] = np.sqrt((rate[i0:] * amplitude[i0:] ** 2 + burst * v**2) / np.maximum(rate[i0:] + burst, 1e-9))
-        rate[i0:] += burst
+        seg = slice(i0, min(i0 + span, n_samples))
+        burst = BURST_SHARE * contents.grains_per_proxy / BURST_DECAY_S * env[: seg.stop - i0]
+        # The collisions' amplitude is the rms of the flow's and the burst's, weighted by their rates.
+        amplitude[seg] = np.sqrt((rate[seg] * amplitude[seg] ** 2 + burst * v**2) / np.maximum(rate[seg] + burst, 1e-9))
+        rate[seg] += burst
     counts = rng.poisson(np.maximum(rate, 0.0) / sr)
     excitation = np.sqrt(counts) * rng.standard_normal(n_samples) * m.grain_mass * amplitude * sr * GRANULAR_GAIN
     centre, q = m.grain_band
     b, a = sps.iirpeak(centre, q, fs=sr)
     out = sps.lfilter(b, a, excitation) * (1 - WALL_SHARE)
-    out += resonate(excitation * WALL_SHARE, np.asarray(shell.mode_freqs), np.asarray(shell.mode_t60) * shell_t60_scale,
-                    np.asarray(shell.mode_gains), sr)
-    return out
+    return out + ring_shell(excitation * WALL_SHARE, shell, shell_t60_scale, sr)

@@ -19,7 +19,7 @@ from ..capsules import ShellModel
 from ..physics.impacts import Impacts
 from ..physics.scene import Contents
 
-__all__ = ["GrainVoice", "contact_time", "grain_impacts", "render_modes", "resonate"]
+__all__ = ["GrainVoice", "contact_time", "grain_impacts", "render_modes", "resonate", "ring_shell"]
 
 PILE_TRANSFER = 0.3  # share of a grain-on-grain impact that reaches the shell through the pile (tuned)
 BOUNCES = 3  # a clump's grains rattle a few times each when it arrives (tuned)
@@ -125,6 +125,12 @@ def resonate(force: np.ndarray, freqs: np.ndarray, t60: np.ndarray, gains: np.nd
     return out
 
 
+def ring_shell(force: np.ndarray, shell: ShellModel, t60_scale: float, sr: int) -> np.ndarray:
+    """The capsule shell's ring modes driven by ``force`` (n,); ``t60_scale`` is the grip's damping."""
+    return resonate(force, np.asarray(shell.mode_freqs), np.asarray(shell.mode_t60) * t60_scale,
+                    np.asarray(shell.mode_gains), sr)
+
+
 def render_modes(
     single: SingleImpacts,
     voice: GrainVoice,
@@ -141,14 +147,13 @@ def render_modes(
         single.time_s, single.impulse * np.where(single.on_shell, 1.0, PILE_TRANSFER), single.width_s,
         n_samples, sr,
     )
-    out = resonate(shell_force, np.asarray(shell.mode_freqs), np.asarray(shell.mode_t60) * shell_t60_scale,
-                   np.asarray(shell.mode_gains), sr)
+    out = ring_shell(shell_force, shell, shell_t60_scale, sr)
+    grain_force = np.zeros(n_samples)
     for fam in range(len(voice.freqs)):
         sel = single.family == fam
-        if sel.any() and voice.freqs.shape[1]:
+        if sel.any():
             force = _pulse_train(single.time_s[sel], single.impulse[sel], single.width_s[sel], n_samples, sr)
+            grain_force += force
             out += resonate(force, voice.freqs[fam], voice.t60[fam], voice.gains[fam], sr)
-    if click_gain:  # the grain's own acceleration during contact radiates the pulse's derivative
-        force = _pulse_train(single.time_s, single.impulse, single.width_s, n_samples, sr)
-        out += click_gain * CLICK_SCALE * np.diff(force, prepend=0.0)
-    return out
+    # The grain's own acceleration during contact radiates the pulse's derivative: a click.
+    return out + click_gain * CLICK_SCALE * np.diff(grain_force, prepend=0.0)

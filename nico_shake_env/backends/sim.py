@@ -21,7 +21,7 @@ from ..audio.room import RoomBank, add_room
 from ..capsules import Capsule, get_capsule
 from ..commands import ShakeCommand
 from ..physics.impacts import extract_impacts
-from ..physics.scene import build_scene
+from ..physics.scene import Scene, build_scene
 from ..physics.shaker import Shaker
 from ..physics.trajectory import plan_shakes
 from ..recording import SAMPLE_RATE, Recording
@@ -78,7 +78,7 @@ class SimBackend:
         self._noise = (NoiseBank(noise_dir) if noise_dir else NoiseBank.default()) if noise_gain > 0 else None
         self._ego = ego_noise
         self._background = background
-        self._scenes: dict[str, object] = {}
+        self._scenes: dict[str, Scene] = {}
         self._state: _Handover | None = None
         self.timings: dict[str, float] = {}  # wall seconds per stage of the last shake (for benchmarks)
 
