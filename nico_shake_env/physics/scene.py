@@ -26,6 +26,10 @@ __all__ = ["SCENE_XML", "Contents", "Scene", "build_scene", "plan_contents"]
 
 SCENE_XML = Path(__file__).resolve().parents[1] / "assets" / "nico_arm" / "scene.xml"
 WALL = 0.008  # collision wall thickness (m): thicker than the real 1 mm so no grain can tunnel
+# Staves in the cylinder's ring and in each latitude band of an end. Fewer staves mean fewer contacts per
+# grain (each touches the staves it overlaps). Measured on gravel-2: 122 staves 117 us a step, these 66 104 us.
+SHELL_RING = 12
+SHELL_BANDS = (12, 9, 6)
 MAX_FILL = 0.18  # the proxies' bounding spheres take at most this share of the interior, so they can move
 GRANULAR_PROXIES = 6
 MAX_PROXIES = 8
@@ -88,7 +92,9 @@ def _bounding_radius(shape: str, size: np.ndarray) -> float:
     return float(np.linalg.norm(size))
 
 
-def _add_shell(body: mujoco.MjsBody, shell: ShellModel, *, n_ring: int = 16) -> None:
+def _add_shell(
+    body: mujoco.MjsBody, shell: ShellModel, *, n_ring: int = SHELL_RING, bands: tuple[int, ...] = SHELL_BANDS
+) -> None:
     """Overlapping staves whose inner faces lie on the capsule's interior surface (axis z, centred)."""
     r, h, t = shell.inner_radius, shell.inner_half_length, WALL
 
@@ -114,9 +120,9 @@ def _add_shell(body: mujoco.MjsBody, shell: ShellModel, *, n_ring: int = 16) -> 
         n = (math.cos(a), math.sin(a), 0.0)
         stave(np.array(n) * r, n, (-math.sin(a), math.cos(a), 0.0),
               (r + t) * math.tan(math.pi / n_ring) * overlap, h + 0.003)
-    band = math.radians(18.0)  # the hemispherical ends: four latitude bands of 18 degrees, a plate above
+    band = math.radians(72.0 / len(bands))  # the hemispherical ends: latitude bands to 72 deg, a plate above
     for side in (1.0, -1.0):
-        for j, count in enumerate((n_ring, n_ring, 12, 8)):
+        for j, count in enumerate(bands):
             phi = band * (j + 0.5)
             for i in range(count):
                 a = 2 * math.pi * (i + 0.5 * (j % 2)) / count
@@ -124,7 +130,7 @@ def _add_shell(body: mujoco.MjsBody, shell: ShellModel, *, n_ring: int = 16) -> 
                 half_w = (r + t) * math.cos(phi - band / 2) * math.tan(math.pi / count) * overlap
                 stave(np.array([0, 0, side * h]) + n * r, n, (-math.sin(a), math.cos(a), 0.0), half_w,
                       (r + t) * math.tan(band / 2) * overlap)
-        plate = (r + t) * math.cos(4 * band) * overlap
+        plate = (r + t) * math.cos(len(bands) * band) * overlap
         stave((0, 0, side * (h + r)), (0, 0, side), (1, 0, 0), plate, plate)
 
 

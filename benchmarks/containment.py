@@ -1,0 +1,56 @@
+"""Containment stress: does any grain ever leave the capsule?
+
+Every capsule, ``--seeds`` hand-overs each, three hard commands in a row (0 deg at 2 Hz, 90 deg at 2 Hz,
+45 deg at 1 Hz, two shakes each). Prints the runs in which a grain ended outside the interior, the 99.9th
+percentile grain speed relative to the capsule, and the physics speed.
+
+    python benchmarks/containment.py [--seeds 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from nico_shake_env import CAPSULES, ShakeCommand
+from nico_shake_env.physics.scene import build_scene
+from nico_shake_env.physics.shaker import Shaker, interior_distance
+from nico_shake_env.physics.trajectory import plan_shakes
+
+COMMANDS = (ShakeCommand(0, 2.0, 2), ShakeCommand(90, 2.0, 2), ShakeCommand(45, 1.0, 2))
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=2)
+    args = parser.parse_args(argv)
+    escapes, runs, wall, simulated, speeds = [], 0, 0.0, 0.0, []
+    for seed in range(args.seeds):
+        for capsule in CAPSULES:
+            scene = build_scene(capsule)
+            shaker = Shaker(scene)
+            rng = np.random.default_rng(seed)
+            shaker.handover(rng)
+            dt = scene.model.opt.timestep
+            for command in COMMANDS:
+                plan = plan_shakes(command, wrist_now_rad=shaker.wrist_rad, dt=dt, rng=rng)
+                start = time.perf_counter()
+                log = shaker.run(plan)
+                wall += time.perf_counter() - start
+                simulated += log.steps * dt
+                speeds.append(np.percentile(log.grain_speed, 99.9))
+                runs += 1
+                shell = scene.shell
+                if interior_distance(shaker.grain_positions(), shell.inner_radius, shell.inner_half_length).max() > 0:
+                    escapes.append((capsule.id, seed, command))
+                    print("escape:", capsule.id, "seed", seed, command)
+                    break
+    print(f"{len(escapes)} escapes in {runs} runs; grain speed p99.9 {max(speeds):.2f} m/s; "
+          f"physics {simulated / wall:.1f}x real time")
+    return {"escapes": len(escapes), "runs": runs}
+
+
+if __name__ == "__main__":
+    main()
