@@ -420,8 +420,10 @@ class NoiseBank:
     def sample(self, n_samples: int, rng: np.random.Generator) -> np.ndarray:
         """A random clip from a random offset, looped if shorter: (n_samples, 2) float32."""
         clip = self.clips[rng.integers(len(self.clips))]
-        idx = (rng.integers(len(clip)) + np.arange(n_samples)) % len(clip)
-        return clip[idx]
+        start = int(rng.integers(len(clip)))
+        if start + n_samples <= len(clip):
+            return clip[start : start + n_samples]
+        return np.take(clip, np.arange(start, start + n_samples), axis=0, mode="wrap")
 
 
 def _load_clip(path: Path) -> np.ndarray:
@@ -464,8 +466,15 @@ def mix_external(signal: np.ndarray, noise: np.ndarray, gain: float) -> np.ndarr
     noise = np.asarray(noise, dtype=np.float32)
     if signal.shape != noise.shape:
         raise ValueError(f"noise shape {noise.shape} differs from signal shape {signal.shape}")
-    sig_rms = float(np.sqrt(np.mean(np.square(signal, dtype=np.float64))))
-    noise_rms = float(np.sqrt(np.mean(np.square(noise, dtype=np.float64))))
+    sig_rms = _rms(signal)
+    noise_rms = _rms(noise)
     target = sig_rms if sig_rms > 1e-9 else SILENT_REFERENCE_RMS
     scale = target / noise_rms if noise_rms > 0 else 0.0
-    return ((1.0 - gain) * signal + gain * scale * noise).astype(np.float32)
+    out = signal * np.float32(1.0 - gain)
+    out += np.float32(gain * scale) * noise
+    return out
+
+
+def _rms(x: np.ndarray) -> float:
+    flat = x.ravel()
+    return float(np.sqrt(np.dot(flat, flat) / max(flat.size, 1)))

@@ -25,6 +25,7 @@ from ..physics.scene import Scene, build_scene
 from ..physics.shaker import Shaker
 from ..physics.trajectory import plan_shakes
 from ..recording import SAMPLE_RATE, Recording
+from ..version import SIM_VERSION
 
 __all__ = ["SimBackend"]
 
@@ -81,6 +82,12 @@ class SimBackend:
         self._scenes: dict[str, Scene] = {}
         self._state: _Handover | None = None
         self.timings: dict[str, float] = {}  # wall seconds per stage of the last shake (for benchmarks)
+
+    @property
+    def settings(self) -> dict:
+        """What a dataset recorded from this backend must say about it."""
+        return {"noise_gain": self.noise_gain, "ego_noise": self._ego, "background": self._background,
+                "sim_version": SIM_VERSION}
 
     @property
     def capsule(self) -> Capsule | None:

@@ -1,0 +1,28 @@
+"""The sensing core: MFCC front end, the paper's recurrent networks, and the streaming belief for the env.
+
+    from classifiers import SensingCore
+    core = SensingCore.load_default()      # classifiers/checkpoints/default.pt
+    core.reset()
+    belief = core.update(recording.audio)  # after every shake: probs (10,), weight_g, weight_std_g
+"""
+
+from .checkpoint import CheckpointMismatchError, fingerprint, load_checkpoint, save_checkpoint
+from .features import FeatureSettings, mfcc
+from .networks import PaperMaterialNet, PaperNet, PaperWeightNet, SharedTrunkNet, StreamingNet
+from .sensing import Belief, SensingCore
+
+__all__ = [
+    "Belief",
+    "CheckpointMismatchError",
+    "FeatureSettings",
+    "PaperMaterialNet",
+    "PaperNet",
+    "PaperWeightNet",
+    "SensingCore",
+    "SharedTrunkNet",
+    "StreamingNet",
+    "fingerprint",
+    "load_checkpoint",
+    "mfcc",
+    "save_checkpoint",
+]

@@ -1,0 +1,56 @@
+"""Dataset folders (``nico_shake_env.dataset``) as plain clips for :mod:`classifiers.train`."""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .train import Clip
+
+__all__ = ["LoadedData", "load_clips"]
+
+
+@dataclass
+class LoadedData:
+    """Clips of a dataset folder, labels indexing ``labels``; ``capsules[i]`` is clip i's capsule id."""
+
+    clips: list[Clip]
+    labels: tuple[str, ...]
+    capsules: list[str]
+    manifest_sha256: str
+    info: dict
+    sample_rate: int
+
+
+def load_clips(path: str | Path, labels: tuple[str, ...] | None = None) -> LoadedData:
+    """Read every clip of the dataset at ``path``.
+
+    Parameters
+    ----------
+    labels : tuple of str, optional
+        The label order to index materials by (e.g. ``MATERIALS``); default the dataset's own list. A material
+        not in ``labels`` is an error.
+    """
+    from nico_shake_env.dataset import open_dataset
+
+    ds = open_dataset(path)
+    labels = tuple(labels) if labels is not None else tuple(ds.materials)
+    unknown = sorted({r.material for r in ds.rows} - set(labels))
+    if unknown:
+        raise ValueError(f"{path}: materials {unknown} are not in the label list {list(labels)}")
+    clips, capsules = [], []
+    for i, row in enumerate(ds.rows):
+        audio = ds.audio(i)
+        if audio.shape[1] == 1:
+            audio = np.repeat(audio, 2, axis=1)
+        clips.append(Clip(audio, labels.index(row.material), float(row.weight_g), str(row.group)))
+        capsules.append(row.capsule_id)
+    sha = hashlib.sha256((Path(path) / "manifest.csv").read_bytes()).hexdigest()
+    rates = {r.sample_rate for r in ds.rows}
+    if len(rates) > 1:
+        raise ValueError(f"{path}: clips at several sample rates {sorted(rates)}")
+    rate = int(rates.pop()) if rates else int(ds.sample_rate or 48_000)
+    return LoadedData(clips, labels, capsules, sha, dict(ds.info), rate)

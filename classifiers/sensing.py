@@ -1,0 +1,185 @@
+"""The sensing core of the env: audio of each shake in, a belief about the capsule out."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from math import gcd
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from nico_shake_env.capsules import CAPSULES, MATERIALS
+
+from .checkpoint import load_checkpoint, load_network, save_checkpoint
+from .features import FeatureSettings, mfcc
+from .networks import StreamingNet
+
+__all__ = ["DEFAULT_CHECKPOINT", "TRAIN_DEFAULT_COMMAND", "Belief", "SensingCore"]
+
+DEFAULT_CHECKPOINT = Path(__file__).parent / "checkpoints" / "default.pt"
+TRAIN_DEFAULT_COMMAND = ".venv/bin/python -m classifiers.train_default --data DIR"
+
+_CAPSULE_WEIGHTS = np.array([c.weight_g for c in CAPSULES])
+
+
+@dataclass(frozen=True)
+class Belief:
+    """What the core believes after the shakes so far.
+
+    Attributes
+    ----------
+    probs : np.ndarray [shape=(10,), dtype=float32]
+        Material probabilities in ``MATERIALS`` order, summing to 1.
+    weight_g, weight_std_g : float
+        Gaussian belief over the fill weight in grams.
+    shakes : int
+        Shakes heard since the last reset.
+    """
+
+    probs: np.ndarray
+    weight_g: float
+    weight_std_g: float
+    shakes: int = 0
+
+    @classmethod
+    def prior(cls, weight_g: float | None = None, weight_std_g: float | None = None,
+              n_classes: int = len(MATERIALS)) -> Belief:
+        """Before any shake: uniform over materials; weight mean and std of the 30 capsules unless given."""
+        return cls(
+            probs=np.full(n_classes, 1.0 / n_classes, dtype=np.float32),
+            weight_g=float(_CAPSULE_WEIGHTS.mean() if weight_g is None else weight_g),
+            weight_std_g=float(_CAPSULE_WEIGHTS.std() if weight_std_g is None else weight_std_g),
+        )
+
+    @property
+    def material(self) -> str:
+        """The most probable material."""
+        return MATERIALS[int(np.argmax(self.probs))]
+
+    @property
+    def confidence(self) -> float:
+        return float(np.max(self.probs))
+
+
+def resample(audio: np.ndarray, sample_rate: int, target_rate: int) -> np.ndarray:
+    """Polyphase resampling of (n, channels) audio to ``target_rate`` (identity when equal)."""
+    if sample_rate == target_rate:
+        return audio
+    if int(sample_rate) != sample_rate or sample_rate <= 0:
+        raise ValueError(f"sample_rate must be a positive integer, got {sample_rate!r}")
+    from scipy.signal import resample_poly
+
+    g = gcd(int(sample_rate), int(target_rate))
+    return resample_poly(audio, target_rate // g, int(sample_rate) // g, axis=0).astype(np.float32)
+
+
+class SensingCore:
+    """Streaming material and weight belief over the shakes of one episode.
+
+    Audio at another sample rate is resampled (polyphase) to the rate the checkpoint was trained at, so a
+    44.1 kHz real-robot stream works; audio that is not (n, 2) (or (n,) mono with ``channels="mix"``), empty
+    or non-finite is rejected with a ``ValueError``.
+
+    Parameters
+    ----------
+    model : StreamingNet
+    features : FeatureSettings
+    labels : tuple of str
+        Must be ``MATERIALS`` (the belief's order).
+    fingerprint : dict, optional
+        Carried from the checkpoint.
+    """
+
+    def __init__(self, model: StreamingNet, features: FeatureSettings, labels: tuple[str, ...] = MATERIALS,
+                 fingerprint: dict | None = None) -> None:
+        if tuple(labels) != MATERIALS:
+            raise ValueError(f"SensingCore labels must be MATERIALS {MATERIALS}, got {tuple(labels)}")
+        if model.config["n_features"] != features.n_features:
+            raise ValueError(f"model expects {model.config['n_features']} features, settings give "
+                             f"{features.n_features}")
+        self.model = model.eval()
+        self.features = features
+        self.labels = tuple(labels)
+        self.fingerprint = dict(fingerprint or {})
+        self._state: torch.Tensor | None = None
+        self._belief = self.prior()
+
+    # ---- persistence -------------------------------------------------------------------------------------
+    @classmethod
+    def load(cls, path: str | Path, features: FeatureSettings | None = None) -> SensingCore:
+        """From a checkpoint made by :meth:`save` or :mod:`classifiers.train_default`."""
+        payload = load_checkpoint(path, features=features, labels=MATERIALS)
+        model = load_network(payload)
+        if not isinstance(model, StreamingNet):
+            raise ValueError(f"{path} holds a {payload['kind']!r} network, not a streaming one")
+        return cls(model, payload["features"], payload["labels"], payload["fingerprint"])
+
+    @classmethod
+    def load_default(cls) -> SensingCore:
+        """The shipped ``classifiers/checkpoints/default.pt``."""
+        if not DEFAULT_CHECKPOINT.is_file():
+            raise FileNotFoundError(
+                f"no shipped sensing checkpoint at {DEFAULT_CHECKPOINT}; make it with `{TRAIN_DEFAULT_COMMAND}` "
+                "(DIR: a dataset folder from the recordings pipeline)")
+        return cls.load(DEFAULT_CHECKPOINT)
+
+    def save(self, path: str | Path, *, data_sha256: str | None = None, metrics: dict | None = None) -> Path:
+        return save_checkpoint(path, self.model, self.features, self.labels,
+                               data_sha256=data_sha256 or self.fingerprint.get("data_sha256"), metrics=metrics)
+
+    # ---- beliefs -----------------------------------------------------------------------------------------
+    def prior(self) -> Belief:
+        """The belief before any shake: uniform, and the training set's weight mean and std."""
+        scale = self.model.scale
+        return Belief.prior(float(scale.mean_g), float(scale.std_g), len(self.labels))
+
+    @property
+    def belief(self) -> Belief:
+        return self._belief
+
+    def reset(self) -> Belief:
+        """Start a new episode (a new capsule): forget all shakes."""
+        self._state = None
+        self._belief = self.prior()
+        return self._belief
+
+    def frames(self, audio: np.ndarray, sample_rate: int = 48_000) -> np.ndarray:
+        """Features of one shake: (n, 2) audio -> (frames, F) float32."""
+        audio = np.asarray(audio)
+        if audio.ndim not in (1, 2) or (audio.ndim == 2 and audio.shape[1] != 2):
+            raise ValueError(f"audio must be (n, 2) stereo, got shape {audio.shape}")
+        return mfcc(resample(audio, sample_rate, self.features.sample_rate), self.features)
+
+    def update(self, audio: np.ndarray, sample_rate: int = 48_000) -> Belief:
+        """Hear one more shake; returns the belief after all shakes since :meth:`reset`."""
+        x = torch.from_numpy(self.frames(audio, sample_rate))[None]
+        with torch.inference_mode():
+            emb = self.model.encode(x)
+            self._state, logits, mean_z, log_std_z = self.model.step(emb, self._state)
+        self._belief = self._to_belief(logits[0], mean_z[0], log_std_z[0], self._belief.shakes + 1)
+        return self._belief
+
+    def predict_offline(self, clips: list[np.ndarray], sample_rate: int = 48_000) -> Belief:
+        """The belief after hearing ``clips`` in order, computed at once (does not touch the streaming state)."""
+        if len(clips) == 0:
+            return self.prior()
+        feats = [torch.from_numpy(self.frames(c, sample_rate)) for c in clips]
+        lengths = torch.tensor([len(f) for f in feats])
+        x = torch.nn.utils.rnn.pad_sequence(feats, batch_first=True)
+        with torch.inference_mode():
+            emb = self.model.encode(x, lengths)
+            state = None
+            for i in range(len(feats)):
+                state, logits, mean_z, log_std_z = self.model.step(emb[i: i + 1], state)
+        return self._to_belief(logits[0], mean_z[0], log_std_z[0], len(clips))
+
+    def _to_belief(self, logits: torch.Tensor, mean_z: torch.Tensor, log_std_z: torch.Tensor,
+                   shakes: int) -> Belief:
+        probs = torch.softmax(logits.double(), dim=-1).numpy().astype(np.float32)
+        probs /= probs.sum()
+        scale = self.model.scale
+        mean_g = float(scale.to_grams(mean_z))
+        std_g = float(scale.std_g) * math.exp(float(log_std_z))
+        return Belief(probs=probs, weight_g=max(mean_g, 0.0), weight_std_g=std_g, shakes=shakes)

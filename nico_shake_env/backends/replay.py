@@ -1,0 +1,141 @@
+"""Replaying a recorded dataset as if the robot were shaking: the backend agents train on.
+
+``shake(command)`` returns, for each of the command's shakes, a clip recorded for the loaded capsule at the
+nearest recorded movement. *Nearest* is lexicographic: first the recorded wrist angle closest to the
+command's, then, among those clips, the recorded frequency closest on a log scale; a command farther than
+``max_angle_deg`` or a factor ``max_frequency_ratio`` from anything recorded is an error that lists what the
+dataset holds. Among the repetitions of that movement the Generator draws without replacement, so a clip
+is not repeated within an episode (one ``load``) until all have been used. External noise is mixed in at
+``noise_gain`` as the simulator does.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from pathlib import Path
+
+import numpy as np
+
+from ..audio.noise import NoiseBank, mix_external
+from ..capsules import Capsule
+from ..commands import ShakeCommand
+from ..dataset import open_dataset
+from ..recording import Recording
+
+__all__ = ["ReplayBackend"]
+
+
+class ReplayBackend:
+    """Clips of a dataset folder, served shake by shake.
+
+    Parameters
+    ----------
+    dataset_dir : path
+    seed : int, optional
+        Seeds the Generator used when ``load`` is given none.
+    noise_gain, noise_dir :
+        As for :class:`~nico_shake_env.backends.SimBackend`.
+    cache_capsules : int
+        How many capsules' clips stay in memory (each capsule's clips are read when it is loaded).
+    """
+
+    name = "replay"
+
+    def __init__(
+        self,
+        dataset_dir: str | Path,
+        seed: int | None = None,
+        *,
+        noise_gain: float = 0.0,
+        noise_dir: str | Path | None = None,
+        max_angle_deg: float = 22.5,
+        max_frequency_ratio: float = 1.5,
+        cache_capsules: int = 4,
+    ) -> None:
+        if not 0.0 <= noise_gain <= 1.0:
+            raise ValueError(f"noise_gain must be in [0, 1], got {noise_gain!r}")
+        self.dataset = open_dataset(dataset_dir)
+        self.sample_rate = int(self.dataset.sample_rate or self.dataset.rows[0].sample_rate)
+        self.noise_gain = float(noise_gain)
+        self._noise = (NoiseBank(noise_dir) if noise_dir else NoiseBank.default()) if noise_gain > 0 else None
+        self._rng = np.random.default_rng(seed)
+        self._max_angle = max_angle_deg
+        self._max_ratio = max_frequency_ratio
+        self._by_capsule: dict[str, list[int]] = {}
+        for i, row in enumerate(self.dataset.rows):
+            self._by_capsule.setdefault(row.capsule_id, []).append(i)
+        self._cache: OrderedDict[str, dict[int, np.ndarray]] = OrderedDict()
+        self._cache_size = cache_capsules
+        self._capsule: str | None = None
+        self._unused: dict[tuple[float, float], list[int]] = {}
+
+    @property
+    def capsule_ids(self) -> tuple[str, ...]:
+        return tuple(self._by_capsule)
+
+    def load(self, capsule_or_id: Capsule | str, rng: np.random.Generator | None = None) -> None:
+        """Start an episode with ``capsule`` (an id the dataset holds)."""
+        capsule_id = capsule_or_id.id if isinstance(capsule_or_id, Capsule) else capsule_or_id
+        if capsule_id not in self._by_capsule:
+            raise ValueError(f"dataset {self.dataset.root} has no clips of capsule {capsule_id!r}; it holds: "
+                             f"{', '.join(self._by_capsule)}")
+        if rng is not None:
+            self._rng = rng
+        self._capsule = capsule_id
+        self._unused = {}
+        self._movements: dict[tuple[float, float], list[int]] = {}
+        for i in self._by_capsule[capsule_id]:
+            row = self.dataset.rows[i]
+            self._movements.setdefault((row.angle_deg, row.frequency_hz), []).append(i)
+        self._nearest: dict[tuple[float, float], tuple[float, float]] = {}
+        if capsule_id in self._cache:
+            self._cache.move_to_end(capsule_id)
+        else:
+            self._cache[capsule_id] = {i: self.dataset.audio(i) for i in self._by_capsule[capsule_id]}
+            while len(self._cache) > self._cache_size:
+                self._cache.popitem(last=False)
+
+    def _movement(self, command: ShakeCommand) -> tuple[float, float]:
+        """The recorded (angle, frequency) nearest to ``command`` (see the module docstring)."""
+        wanted = (command.angle_deg, command.frequency_hz)
+        if wanted in self._nearest:
+            return self._nearest[wanted]
+        held = sorted(self._movements)
+        angles = np.array(sorted({a for a, _ in held}))
+        angle = float(angles[np.argmin(np.abs(angles - command.angle_deg))])
+        freqs = np.array([f for a, f in held if a == angle])
+        freq = float(freqs[np.argmin(np.abs(np.log(freqs / command.frequency_hz)))])
+        ratio = max(freq, command.frequency_hz) / min(freq, command.frequency_hz)
+        if abs(angle - command.angle_deg) > self._max_angle or ratio > self._max_ratio:
+            raise ValueError(f"dataset {self.dataset.root} holds nothing near {command} for {self._capsule}; "
+                             f"recorded (angle_deg, frequency_hz): {held}")
+        self._nearest[wanted] = (angle, freq)
+        return angle, freq
+
+    def shake(self, command: ShakeCommand) -> Recording:
+        """One recorded clip per shake of ``command``, concatenated."""
+        if self._capsule is None:
+            raise RuntimeError("ReplayBackend.shake called before load(capsule)")
+        key = self._movement(command)
+        clips = self._cache[self._capsule]
+        parts = []
+        for _ in range(command.count):
+            pool = self._unused.get(key)
+            if not pool:  # every repetition has been heard: start over
+                pool = self._unused[key] = list(self._movements[key])
+            parts.append(clips[pool.pop(int(self._rng.integers(len(pool))))])
+        audio = np.concatenate(parts) if len(parts) > 1 else parts[0].copy()
+        if self._noise is not None:
+            audio = mix_external(audio, self._noise.sample(len(audio), self._rng), self.noise_gain)
+        bounds = np.cumsum([0] + [len(p) for p in parts])
+        return Recording(
+            audio=np.ascontiguousarray(audio, dtype=np.float32),
+            sample_rate=self.sample_rate,
+            segments=tuple((int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True)),
+            command=command,
+            capsule_id=self._capsule,
+        )
+
+    def close(self) -> None:
+        self._cache.clear()
+        self._capsule = None

@@ -1,0 +1,7 @@
+"""One dataset format for simulated, imported and robot recordings."""
+
+from .format import FORMAT_VERSION, MANIFEST_COLUMNS, ClipRow, DatasetError
+from .reader import Dataset, open_dataset
+from .writer import DatasetWriter
+
+__all__ = ["FORMAT_VERSION", "MANIFEST_COLUMNS", "ClipRow", "Dataset", "DatasetError", "DatasetWriter", "open_dataset"]

@@ -1,0 +1,180 @@
+"""Record a dataset from a backend: ``python -m nico_shake_env.record --out DIR [...]``.
+
+The unit of work is an *episode*: one capsule handed over once and shaken ``--shakes`` times, each shake
+one clip. An episode's Generator is derived from the dataset seed, the capsule and the hand-over
+(``default_rng([seed, capsule_index, handover])``), so 1 worker and N workers write identical files, and a
+resumed run re-simulates an interrupted episode exactly and writes only its missing clips.
+
+Protocols:
+
+- ``paper``: 30 capsules, 2 hand-overs, 18 shakes per hand-over (9 with the wrist at 0 degrees, then 9 at
+  90), at 1 Hz; each clip is the 625 ms of its shake that hold the most energy, as the paper trimmed them.
+- ``grid``: the env's grid of angles and frequencies, cycled through ``--shakes`` per hand-over; each clip
+  is one whole shake (``1 / frequency`` seconds), as the env hears it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+from collections.abc import Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from .capsules import CAPSULES, MATERIALS, get_capsule
+from .commands import DEFAULT_ANGLES_DEG, DEFAULT_FREQUENCIES_HZ, ShakeCommand
+from .dataset import DatasetWriter
+
+__all__ = ["PAPER_CLIP_S", "Episode", "main", "plan_episodes", "record"]
+
+PAPER_CLIP_S = 0.625  # the paper: each signal trimmed to 625 ms
+BACKENDS = ("sim", "nico")
+
+
+@dataclass(frozen=True)
+class Episode:
+    """One hand-over of one capsule and the shakes it gets."""
+
+    capsule_id: str
+    handover: int
+    commands: tuple[ShakeCommand, ...]
+
+    def clip_id(self, shake_index: int) -> str:
+        return f"{self.capsule_id}_h{self.handover}_s{shake_index:02d}"
+
+
+def plan_episodes(protocol: str, capsule_ids: Sequence[str], *, shakes: int | None, handovers: int) -> list[Episode]:
+    """The episodes of ``protocol`` for ``capsule_ids``."""
+    if protocol == "paper":
+        n = shakes or 18
+        commands = tuple(ShakeCommand(0.0 if i < (n + 1) // 2 else 90.0, 1.0, 1) for i in range(n))
+    elif protocol == "grid":
+        cells = list(itertools.product(DEFAULT_ANGLES_DEG, DEFAULT_FREQUENCIES_HZ))
+        cycle = itertools.islice(itertools.cycle(cells), shakes or len(cells))
+        commands = tuple(ShakeCommand(a, f, 1) for a, f in cycle)
+    else:
+        raise ValueError(f"unknown protocol {protocol!r}; choose 'paper' or 'grid'")
+    return [Episode(cid, h, commands) for cid in capsule_ids for h in range(handovers)]
+
+
+def loudest_window(audio: np.ndarray, n: int) -> np.ndarray:
+    """The ``n`` consecutive samples of ``audio`` (samples, channels) with the most energy."""
+    if len(audio) <= n:
+        return audio
+    energy = np.concatenate([[0.0], np.cumsum((audio.astype(np.float64) ** 2).sum(axis=1))])
+    start = int(np.argmax(energy[n:] - energy[:-n]))
+    return audio[start : start + n]
+
+
+_BACKEND = None  # one backend per worker process, reused across episodes
+
+
+def _make_backend(name: str):
+    if name == "sim":
+        from .backends import SimBackend
+
+        return SimBackend()
+    raise NotImplementedError(f"backend {name!r} is not available in this version; valid: 'sim'")
+
+
+def _run_episode(job: tuple[str, Episode, int, str, float | None]) -> list[tuple[int, np.ndarray]]:
+    """Simulate one episode: [(shake_index, audio (samples, 2))], clips trimmed to ``clip_s`` if given."""
+    global _BACKEND
+    backend_name, episode, seed, _, clip_s = job
+    if _BACKEND is None:
+        _BACKEND = _make_backend(backend_name)
+    capsule_index = next(i for i, c in enumerate(CAPSULES) if c.id == episode.capsule_id)
+    _BACKEND.load(episode.capsule_id, rng=np.random.default_rng([seed, capsule_index, episode.handover]))
+    clips = []
+    for i, command in enumerate(episode.commands):
+        audio = _BACKEND.shake(command).audio
+        if clip_s:
+            audio = loudest_window(audio, int(round(clip_s * _BACKEND.sample_rate)))
+        clips.append((i, audio))
+    return clips
+
+
+def record(
+    out: str | Path,
+    *,
+    backend: str = "sim",
+    protocol: str = "paper",
+    capsules: Sequence[str] | None = None,
+    shakes: int | None = None,
+    handovers: int = 2,
+    seed: int = 0,
+    workers: int = 1,
+    progress: bool = True,
+) -> Path:
+    """Record (or resume recording) a dataset into ``out``; returns ``out``."""
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
+    capsule_ids = [get_capsule(c).id for c in (capsules or [c.id for c in CAPSULES])]
+    episodes = plan_episodes(protocol, capsule_ids, shakes=shakes, handovers=handovers)
+    clip_s = PAPER_CLIP_S if protocol == "paper" else None
+    settings = _make_backend(backend)
+    writer = DatasetWriter(out, {
+        "backend": backend,
+        "backend_settings": settings.settings,
+        "sample_rate": settings.sample_rate,
+        "seed": seed,
+        "protocol": protocol,
+        "clip_s": clip_s,
+        "capsules": capsule_ids,
+        "handovers": handovers,
+        "shakes": len(episodes[0].commands) if episodes else 0,
+        "materials": list(MATERIALS),
+        "physics": "every clip has its own physics (no event list is re-rendered)",
+    })
+    todo = [e for e in episodes if any(e.clip_id(i) not in writer.done for i in range(len(e.commands)))]
+    jobs = [(backend, e, seed, protocol, clip_s) for e in todo]
+    bar = tqdm(total=sum(len(e.commands) for e in todo), desc="recording", unit="clip", disable=not progress)
+    for episode, clips in zip(todo, _map(jobs, workers), strict=True):
+        capsule = get_capsule(episode.capsule_id)
+        for i, audio in clips:
+            clip_id = episode.clip_id(i)
+            if clip_id not in writer.done:
+                command = episode.commands[i]
+                writer.add(audio, settings.sample_rate, clip_id=clip_id, capsule_id=capsule.id,
+                           material=capsule.material, weight_g=capsule.weight_g, handover=episode.handover,
+                           shake_index=i, angle_deg=command.angle_deg, frequency_hz=command.frequency_hz,
+                           backend=backend, group=f"{capsule.id}/h{episode.handover}")
+            bar.update()
+    bar.close()
+    return Path(out)
+
+
+def _map(jobs: list, workers: int) -> Iterator:
+    """Episodes in order, from ``workers`` processes (results stream to the writer as they come)."""
+    if workers <= 1:
+        yield from map(_run_episode, jobs)
+        return
+    with ProcessPoolExecutor(workers) as pool:
+        yield from pool.map(_run_episode, jobs)
+
+
+def main(argv: list[str] | None = None) -> Path:
+    parser = argparse.ArgumentParser(description="Record a dataset of shakes from a backend.")
+    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--backend", default="sim", choices=BACKENDS)
+    parser.add_argument("--protocol", default="paper", choices=("paper", "grid"))
+    parser.add_argument("--capsules", default=None, help="comma-separated capsule ids (default: all 30)")
+    parser.add_argument("--shakes", type=int, default=None, help="per capsule and hand-over")
+    parser.add_argument("--handovers", type=int, default=2)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--no-progress", action="store_true")
+    args = parser.parse_args(argv)
+    out = record(args.out, backend=args.backend, protocol=args.protocol,
+                 capsules=args.capsules.split(",") if args.capsules else None, shakes=args.shakes,
+                 handovers=args.handovers, seed=args.seed, workers=args.workers, progress=not args.no_progress)
+    print(f"dataset in {out}")
+    return out
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,231 @@
+"""Datasets: round trips, every damaged-file error, resume, worker independence, import of real audio."""
+
+import csv
+import hashlib
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import soundfile as sf
+
+from nico_shake_env import ShakeCommand
+from nico_shake_env.backends import ReplayBackend
+from nico_shake_env.dataset import DatasetError, DatasetWriter, open_dataset
+from nico_shake_env.dataset.importer import import_folder
+from nico_shake_env.record import main as record_main
+from nico_shake_env.record import record
+
+RAMP = Path(__file__).resolve().parents[2] / "shared" / "data" / "ramp-rolling-bulk"
+CAPSULES = "rice-1,coins-2"
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    """A paper-protocol dataset of 2 capsules x 2 hand-overs x 4 shakes, recorded with 1 worker."""
+    out = tmp_path_factory.mktemp("small")
+    record_main(["--out", str(out), "--capsules", CAPSULES, "--shakes", "4", "--no-progress"])
+    return out
+
+
+def _manifest(root):
+    with (Path(root) / "manifest.csv").open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _rewrite(root, rows):
+    with (Path(root) / "manifest.csv").open("w", newline="") as f:
+        w = csv.DictWriter(f, rows[0].keys())
+        w.writeheader()
+        w.writerows(rows)
+
+
+def test_recorded_dataset_reads_back(small):
+    ds = open_dataset(small)
+    assert len(ds) == 16 and ds.info["protocol"] == "paper" and ds.info["format_version"] == 1
+    ds.verify()
+    row = ds.rows[0]
+    assert (row.capsule_id, row.material, row.weight_g, row.handover, row.angle_deg) == ("rice-1", "rice", 4.5, 0, 0.0)
+    assert [r.angle_deg for r in ds.rows[:4]] == [0.0, 0.0, 90.0, 90.0]
+    assert ds.audio(0).shape == (30000, 2) and ds.audio(0).dtype == np.float32  # 625 ms at 48 kHz
+    assert {r.group for r in ds.rows} == {"rice-1/h0", "rice-1/h1", "coins-2/h0", "coins-2/h1"}
+
+
+def test_workers_write_identical_files(small, tmp_path):
+    record(tmp_path, capsules=CAPSULES.split(","), shakes=4, workers=2, progress=False)
+    assert [(r["clip_id"], r["sha256"]) for r in _manifest(tmp_path)] == [
+        (r["clip_id"], r["sha256"]) for r in _manifest(small)]
+
+
+def test_resume_after_an_interrupted_run(small, tmp_path):
+    shutil.copytree(small, tmp_path / "ds")
+    root = tmp_path / "ds"
+    rows = _manifest(root)
+    _rewrite(root, rows[:5])  # killed after 5 rows ...
+    (root / "audio" / "coins-2_h0_s00.flac.tmp").write_bytes(b"partial")  # ... while writing another clip
+    record(root, capsules=CAPSULES.split(","), shakes=4, progress=False)
+    assert [(r["clip_id"], r["sha256"]) for r in _manifest(root)] == [(r["clip_id"], r["sha256"]) for r in rows]
+    assert not list((root / "audio").glob("*.tmp"))
+
+
+def test_resume_with_other_settings_is_refused(small, tmp_path):
+    shutil.copytree(small, tmp_path / "ds")
+    with pytest.raises(DatasetError, match="other settings"):
+        record(tmp_path / "ds", capsules=CAPSULES.split(","), shakes=4, seed=1, progress=False)
+
+
+def test_replay_gives_back_the_recorded_samples(small):
+    ds = open_dataset(small)
+    replay = ReplayBackend(small, seed=0)
+    replay.load("coins-2")
+    rec = replay.shake(ShakeCommand(80, 1.1, 2))  # nearest recorded: 90 degrees, 1 Hz
+    recorded = {r.clip_id: ds.audio(i) for i, r in enumerate(ds.rows)
+                if r.capsule_id == "coins-2" and r.angle_deg == 90}
+    heard = [rec.shake(0), rec.shake(1)]
+    matches = [[k for k, a in recorded.items() if np.array_equal(a, h)] for h in heard]
+    assert all(len(m) == 1 for m in matches) and matches[0] != matches[1]  # no repeat before all are used
+    assert rec.sample_rate == 48000 and rec.capsule_id == "coins-2"
+
+
+def test_replay_is_deterministic_and_cycles_through_repetitions(small):
+    def clips(seed):
+        replay = ReplayBackend(small, seed=seed)
+        replay.load("rice-1")
+        return [replay.shake(ShakeCommand(0, 1.0, 1)).audio for _ in range(4)]
+
+    a, b = clips(3), clips(3)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    distinct = {x.tobytes() for x in a}
+    assert len(distinct) == 4  # 2 hand-overs x 2 shakes at 0 degrees: each heard once before any repeats
+
+
+def test_replay_errors_say_what_the_dataset_holds(small):
+    replay = ReplayBackend(small)
+    with pytest.raises(ValueError, match="holds: rice-1, coins-2"):
+        replay.load("sand-3")
+    replay.load("rice-1")
+    with pytest.raises(ValueError, match=r"nothing near.*\(0.0, 1.0\), \(90.0, 1.0\)"):
+        replay.shake(ShakeCommand(45, 1.0, 1))
+    with pytest.raises(ValueError, match="nothing near"):
+        replay.shake(ShakeCommand(0, 2.0, 1))
+
+
+def test_replay_mixes_external_noise(small):
+    quiet, noisy = ReplayBackend(small, seed=0), ReplayBackend(small, seed=0, noise_gain=0.15)
+    quiet.load("rice-1")
+    noisy.load("rice-1")
+    a, b = quiet.shake(ShakeCommand()).audio, noisy.shake(ShakeCommand()).audio
+    assert not np.array_equal(a, b) and np.isfinite(b).all()
+
+
+def _damaged(small, tmp_path, damage):
+    root = tmp_path / "ds"
+    shutil.copytree(small, root)
+    rows = _manifest(root)
+    damage(root, rows)
+    return root
+
+
+@pytest.mark.parametrize(
+    ("damage", "message", "when"),
+    [
+        (lambda root, rows: (root / rows[3]["file"]).unlink(), "row 5: file 'audio/rice-1_h0_s03.flac' is missing",
+         "open"),
+        (lambda root, rows: (root / rows[3]["file"]).write_bytes((root / rows[3]["file"]).read_bytes()[:2000]),
+         "row 5.*sha256", "read"),
+        (lambda root, rows: _rewrite(root, rows[:1] + [dict(rows[1], sha256="0" * 64)] + rows[2:]), "row 3.*sha256",
+         "read"),
+        (lambda root, rows: _rewrite(root, rows + [rows[2]]), "row 18: duplicate clip_id 'rice-1_h0_s02'", "open"),
+        (lambda root, rows: _rewrite(root, [dict(rows[0], material="gold")] + rows[1:]),
+         "row 2: unknown material 'gold'", "open"),
+        (lambda root, rows: _rewrite(root, [dict(rows[0], sample_rate="44100")] + rows[1:]),
+         "row 2: sample_rate 44100", "open"),
+        (lambda root, rows: _rewrite(root, [dict(rows[0], weight_g="heavy")] + rows[1:]),
+         "row 2: field 'weight_g' is not a valid float", "open"),
+    ],
+    ids=["missing", "truncated", "checksum", "duplicate", "material", "rate-field", "malformed"],
+)
+def test_damaged_datasets_name_file_and_row(small, tmp_path, damage, message, when):
+    root = _damaged(small, tmp_path, damage)
+    with pytest.raises(DatasetError, match=message):
+        open_dataset(root).verify()
+    if when == "read":
+        open_dataset(root)  # the manifest itself is fine: the error comes when the clip is read
+
+
+def _rewrite_audio(root, rows, index, audio, rate, subtype):
+    """Replace one clip by other audio and fix its checksum, so only the content check can catch it."""
+    path = root / rows[index]["file"]
+    sf.write(path, audio, rate, subtype=subtype, format="WAV" if subtype == "FLOAT" else "FLAC")
+    rows[index]["sha256"] = hashlib.sha256(path.read_bytes()).hexdigest()
+    _rewrite(root, rows)
+
+
+@pytest.mark.parametrize(
+    ("audio", "rate", "subtype", "message"),
+    [
+        (np.zeros((30000, 2), np.float32), 44100, "PCM_24", "sample rate is 44100"),
+        (np.zeros((30000, 1), np.float32), 48000, "PCM_24", "1 channels"),
+        (np.zeros((29000, 2), np.float32), 48000, "PCM_24", "29000 samples.*truncated"),
+        (np.full((30000, 2), np.nan, np.float32), 48000, "FLOAT", "NaN or inf"),
+    ],
+    ids=["rate", "channels", "length", "nan"],
+)
+def test_damaged_audio_names_file_and_row(small, tmp_path, audio, rate, subtype, message):
+    root = _damaged(small, tmp_path, lambda root, rows: _rewrite_audio(root, rows, 1, audio, rate, subtype))
+    with pytest.raises(DatasetError, match=rf"row 3 \(.*rice-1_h0_s01.flac\): .*{message}"):
+        open_dataset(root).audio(1)
+
+
+def test_missing_dataset_files_are_named(tmp_path):
+    with pytest.raises(DatasetError, match="dataset.json: missing"):
+        open_dataset(tmp_path)
+    (tmp_path / "dataset.json").write_text(json.dumps({"format_version": 99}))
+    (tmp_path / "manifest.csv").write_text("clip_id\n")
+    with pytest.raises(DatasetError, match="format_version 99"):
+        open_dataset(tmp_path)
+
+
+def test_writer_refuses_bad_clips(tmp_path):
+    writer = DatasetWriter(tmp_path, {"materials": ["rice"]})
+    with pytest.raises(DatasetError, match="clip 'x': audio must be finite"):
+        writer.add(np.full((10, 2), np.inf), 48000, clip_id="x")
+
+
+def test_torch_dataset_loads_lazily(small):
+    from nico_shake_env.dataset.torch_dataset import ClipDataset
+
+    items = ClipDataset(open_dataset(small), indices=[0, 8])
+    audio, label, weight = items[1]
+    assert len(items) == 2 and tuple(audio.shape) == (30000, 2) and label == 0 and weight == 39.1  # coins-2
+
+
+def test_import_the_real_ramp_recordings(tmp_path):
+    import_folder(RAMP, tmp_path, pattern=r"(?P<material>.+)_(?P<take>\d+)\.wav")
+    ds = open_dataset(tmp_path)
+    ds.verify()
+    assert ds.materials == ("messing_nut_M4", "plastic_spheres", "screws", "steel_nut_M3", "steel_nut_M4")
+    assert {r.source for r in ds.rows} == {p.name for p in RAMP.glob("*.wav")}  # every recording imported
+    for row in ds.rows:
+        assert row.source.startswith(row.material + "_") and row.group == Path(row.source).stem
+        assert row.handover == int(Path(row.source).stem.rsplit("_", 1)[1])
+    assert ds.audio(0).shape == (30000, 2) and ds.sample_rate == 48000  # resampled from 44.1 kHz
+    # Segments of one recording stay together: a group's clips are consecutive cuts of one source.
+    first = [r for r in ds.rows if r.group == "screws_4"]
+    assert [r.start_sample for r in first] == [30000 * k for k in range(len(first))] and len(first) >= 2
+
+
+def test_import_with_a_labels_csv_and_bad_labels(tmp_path):
+    src = tmp_path / "src"
+    src.mkdir()
+    sf.write(src / "a.wav", np.zeros(16000, np.float32), 16000)  # mono, 1 s, 16 kHz
+    (tmp_path / "labels.csv").write_text("file,material,weight_g\na.wav,rice,9.0\n")
+    import_folder(src, tmp_path / "ds", labels_csv=tmp_path / "labels.csv")
+    ds = open_dataset(tmp_path / "ds")
+    assert len(ds) == 1 and ds.rows[0].weight_g == 9.0 and ds.audio(0).shape == (30000, 2)
+    with pytest.raises(DatasetError, match="a.wav: file name does not match"):
+        import_folder(src, tmp_path / "ds2", pattern=r"(?P<material>\w+)_\d+\.wav")
+    (src / "b.wav").write_bytes(b"not audio")
+    with pytest.raises(DatasetError, match="b.wav: no label"):
+        import_folder(src, tmp_path / "ds3", labels_csv=tmp_path / "labels.csv")
