@@ -110,6 +110,9 @@ class SensingCore:
     @classmethod
     def load(cls, path: str | Path, features: FeatureSettings | None = None) -> SensingCore:
         """From a checkpoint made by :meth:`save` or :mod:`classifiers.train_default`."""
+        if not Path(path).is_file():
+            raise FileNotFoundError(f"no sensing checkpoint at {path}; make one with `{TRAIN_DEFAULT_COMMAND}` "
+                                    "(DIR: a dataset folder from the recordings pipeline)")
         payload = load_checkpoint(path, features=features, labels=MATERIALS)
         model = load_network(payload)
         if not isinstance(model, StreamingNet):

@@ -193,7 +193,7 @@ def train_streaming(
             loss.backward()
             nn.utils.clip_grad_norm_(model.parameters(), 5.0)
             opt.step()
-            losses.append(float(loss))
+            losses.append(loss.item())
         model.eval()
         with torch.no_grad():
             val_loss, parts = _sequence_loss(model, val, feats_va, val_seqs, weight_loss_scale)
@@ -333,7 +333,7 @@ def train_paper(
             loss.backward()
             nn.utils.clip_grad_norm_(model.parameters(), 5.0)
             opt.step()
-            losses.append(float(loss))
+            losses.append(loss.item())
         model.eval()
         with torch.no_grad():
             x, lengths = _stack(val_feats, range(len(val_feats)))

@@ -1,8 +1,14 @@
 """nico-shake: active auditory exploration with a simulated (or real) NICO humanoid shaking a capsule."""
 
+from gymnasium.envs.registration import register
+
 from .capsules import CAPSULES, MATERIALS, Capsule, get_capsule
 from .commands import ShakeCommand
 from .recording import SAMPLE_RATE, Recording
 from .version import SIM_VERSION
 
 __all__ = ["CAPSULES", "MATERIALS", "SAMPLE_RATE", "SIM_VERSION", "Capsule", "Recording", "ShakeCommand", "get_capsule"]
+
+# Gymnasium >= 1.0 has no plugin entry point: registering here makes gym.make("nico_shake_env:NicoShake-v0")
+# work without a prior import.
+register(id="NicoShake-v0", entry_point="nico_shake_env.envs.shake_v0:NicoShakeEnv")

@@ -81,6 +81,7 @@ class SimBackend:
         self._background = background
         self._scenes: dict[str, Scene] = {}
         self._state: _Handover | None = None
+        self._renderer = None  # (model, mujoco.Renderer), made on the first render
         self.timings: dict[str, float] = {}  # wall seconds per stage of the last shake (for benchmarks)
 
     @property
@@ -161,11 +162,34 @@ class SimBackend:
             capsule_id=st.capsule.id,
         )
 
+    def render(self, size: int = 480) -> np.ndarray | None:
+        """The arm and capsule as they are now: uint8 (size, size, 3), or None before ``load``."""
+        if self._state is None:
+            return None
+        import mujoco
+
+        scene = self._state.shaker.scene
+        if self._renderer is None or self._renderer[0] is not scene.model:
+            self._close_renderer()
+            self._renderer = (scene.model, mujoco.Renderer(scene.model, size, size))
+        renderer = self._renderer[1]
+        camera = mujoco.MjvCamera()
+        camera.lookat[:] = (0.03, 0.12, 0.0)
+        camera.distance, camera.azimuth, camera.elevation = 0.45, 150.0, -15.0
+        renderer.update_scene(self._state.shaker.data, camera)
+        return renderer.render()
+
+    def _close_renderer(self) -> None:
+        if self._renderer is not None:
+            self._renderer[1].close()
+            self._renderer = None
+
     def _lap(self, stage: str, since: float) -> float:
         now = time.perf_counter()
         self.timings[stage] = now - since
         return now
 
     def close(self) -> None:
+        self._close_renderer()
         self._state = None
         self._scenes.clear()

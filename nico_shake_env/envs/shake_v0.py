@@ -1,0 +1,310 @@
+"""NicoShake-v0: shake a capsule, listen, and commit to what is inside."""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import EzPickle
+
+from ..capsules import CAPSULES, MATERIALS, get_capsule
+from ..commands import (
+    DEFAULT_ANGLES_DEG,
+    DEFAULT_COUNTS,
+    DEFAULT_FREQUENCIES_HZ,
+    FREQUENCY_RANGE_HZ,
+    ShakeCommand,
+)
+from ..recording import Recording
+from ..version import SIM_VERSION
+from .frame import render_frame
+
+__all__ = ["BACKENDS", "NicoShakeEnv"]
+
+BACKENDS = ("sim", "replay", "nico")
+WEIGHT_SCALE_G = 70.0  # the heaviest capsule holds 61.8 g; weights are observed as a share of 70 g
+N_OBS = len(MATERIALS) + 6
+
+
+class NicoShakeEnv(gym.Env, EzPickle):
+    """
+    ## Description
+
+    The NICO humanoid holds a capsule next to its ear. Each step it either shakes the capsule (a wrist tilt,
+    an elbow frequency and a number of shakes) or commits to an answer. A recurrent sensing core (the
+    paper's networks made streaming) listens to every shake and keeps a belief about the capsule's
+    material (10 classes) and fill weight; the agent sees that belief and learns how to shake and when it
+    has heard enough: the dynamic exploration that Eppe et al. (IROS 2018) propose as future work.
+
+    ## Action Space
+
+    ``Discrete(1 + A * F * C)``: action 0 commits; action ``1 + ((a * F) + f) * C + c`` shakes with angle
+    ``angles[a]``, frequency ``frequencies[f]`` and count ``counts[c]``. ``decode_action(a)`` returns the
+    :class:`~nico_shake_env.ShakeCommand`. With the defaults (3 angles, 3 frequencies, counts 1 and 2)
+    that is ``Discrete(19)``. ``wrappers.ContinuousShake`` offers a ``Box(-1, 1, (4,))`` face for SAC/TD3.
+
+    ## Observation Space
+
+    ``Box(0, 1, (16,), float32)``:
+
+    | index | observation |
+    |---|---|
+    | 0-9 | material probabilities, in ``MATERIALS`` order |
+    | 10 | weight estimate / 70 g |
+    | 11 | weight uncertainty (std) / 70 g |
+    | 12 | share of the shake budget spent |
+    | 13 | seconds of shaking so far / the longest the budget allows |
+    | 14 | wrist angle of the last shake / 90 degrees (0 before any) |
+    | 15 | frequency of the last shake, 0.5-2 Hz mapped to 0-1 (0 before any) |
+
+    ## Rewards
+
+    Every shaking step costs ``cost_per_second`` times its duration in seconds (``reward_shake``). On commit,
+    ``reward_material`` is +1 for the right material and ``-wrong_penalty`` for a wrong one, and
+    ``reward_weight`` is ``-weight_error_weight * |predicted - true| / true`` (0 where the weight is unknown).
+    Every term is in ``info``.
+
+    ## Starting State
+
+    ``reset`` hands a capsule to the robot: ``options["capsule"]`` or one drawn uniformly from ``capsules``
+    with the env's ``np_random``; the sensing core starts from its prior (uniform materials, the training
+    set's mean weight).
+
+    ## Episode End
+
+    Terminated when the agent commits, or when the shake budget is spent (which commits; a command whose
+    count exceeds what is left runs only the remaining shakes, and ``info["shakes_clipped"]`` says how many
+    were dropped). ``truncated`` only comes from a ``TimeLimit`` wrapper.
+
+    ## Arguments
+
+    | argument | default | meaning |
+    |---|---|---|
+    | ``backend`` | ``"sim"`` | ``"sim"``, ``"replay"``, ``"nico"`` or a backend object |
+    | ``dataset`` | ``None`` | dataset folder, for ``"replay"`` |
+    | ``sensing`` | ``None`` | a checkpoint path or a ``SensingCore``; ``None`` loads the shipped one |
+    | ``capsules`` | all 30 | capsule ids to draw from |
+    | ``angles``, ``frequencies``, ``counts`` | ``(0, 45, 90)``, ``(0.75, 1, 1.5)``, ``(1, 2)`` | the action grid |
+    | ``shake_budget`` | 8 | shakes per episode |
+    | ``cost_per_second`` | 0.05 | reward per second of shaking (the "Learning When to Stop" glance cost) |
+    | ``weight_error_weight`` | 0.5 | weight of the relative weight error on commit |
+    | ``wrong_penalty`` | 1.0 | reward ``-wrong_penalty`` for a wrong material |
+    | ``noise_gain``, ``noise_dir`` | 0, shipped clips | the paper's external noise at gain g |
+    | ``render_mode`` | ``None`` | ``"rgb_array"`` |
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+
+    def __init__(
+        self,
+        backend: str | object = "sim",
+        dataset: str | Path | None = None,
+        sensing: str | Path | object | None = None,
+        capsules: Sequence[str] | None = None,
+        angles: Sequence[float] = DEFAULT_ANGLES_DEG,
+        frequencies: Sequence[float] = DEFAULT_FREQUENCIES_HZ,
+        counts: Sequence[int] = DEFAULT_COUNTS,
+        shake_budget: int = 8,
+        cost_per_second: float = 0.05,
+        weight_error_weight: float = 0.5,
+        wrong_penalty: float = 1.0,
+        noise_gain: float = 0.0,
+        noise_dir: str | Path | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        EzPickle.__init__(self, backend, dataset, sensing, capsules, angles, frequencies, counts, shake_budget,
+                          cost_per_second, weight_error_weight, wrong_penalty, noise_gain, noise_dir, render_mode)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        if shake_budget < 1:
+            raise ValueError(f"shake_budget must be at least 1, got {shake_budget!r}")
+        self.render_mode = render_mode
+        self.commands = tuple(ShakeCommand(a, f, c) for a, f, c in itertools.product(angles, frequencies, counts))
+        self.shake_budget = int(shake_budget)
+        self.cost_per_second = float(cost_per_second)
+        self.weight_error_weight = float(weight_error_weight)
+        self.wrong_penalty = float(wrong_penalty)
+        self.backend = _make_backend(backend, dataset, noise_gain, noise_dir)
+        self.sensing = _make_sensing(sensing)
+        _check_compatible(self.sensing, self.backend)
+        held = getattr(self.backend, "capsule_ids", None)  # a replay dataset holds only some capsules
+        ids = list(capsules or held or [c.id for c in CAPSULES])
+        if held is None:
+            ids = [get_capsule(c).id for c in ids]  # unknown ids list the valid ones
+        elif missing := [c for c in ids if c not in held]:
+            raise ValueError(f"capsules {missing} are not in the replay dataset; it holds {list(held)}")
+        self.capsule_ids = tuple(ids)
+        self.action_space = spaces.Discrete(1 + len(self.commands))
+        self.observation_space = spaces.Box(0.0, 1.0, shape=(N_OBS,), dtype=np.float32)
+        self._max_seconds = self.shake_budget / FREQUENCY_RANGE_HZ[0]
+        self._done = True
+        self._last: Recording | None = None
+
+    # ---- the action grid ---------------------------------------------------------------------------------
+    def decode_action(self, action: int) -> ShakeCommand | None:
+        """The command of a shaking action, ``None`` for action 0 (commit)."""
+        if not self.action_space.contains(action):
+            raise ValueError(f"action {action!r} is outside the action space {self.action_space}")
+        return None if int(action) == 0 else self.commands[int(action) - 1]
+
+    # ---- the Gymnasium API -------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = options or {}
+        capsule_id = options.get("capsule")
+        if capsule_id is None:
+            capsule_id = self.capsule_ids[int(self.np_random.integers(len(self.capsule_ids)))]
+        elif capsule_id not in self.capsule_ids:
+            raise ValueError(f"options['capsule'] {capsule_id!r} is not one of this env's capsules: "
+                             f"{list(self.capsule_ids)}")
+        self._capsule = _known_capsule(capsule_id)
+        self.backend.load(capsule_id, rng=self.np_random)
+        self._belief = self.sensing.reset()
+        self._shakes = 0
+        self._seconds = 0.0
+        self._last_command: ShakeCommand | None = None
+        self._last = None
+        self._done = False
+        return self._observe(), self._info({}, capsule_id)
+
+    def step(self, action):
+        if self._done:
+            raise RuntimeError("step() called on a finished episode: call reset() first")
+        command = self.decode_action(action)
+        terms = {"reward_shake": 0.0, "reward_material": 0.0, "reward_weight": 0.0, "shakes_clipped": 0}
+        if command is not None:
+            left = self.shake_budget - self._shakes
+            if command.count > left:
+                terms["shakes_clipped"] = command.count - left
+                command = ShakeCommand(command.angle_deg, command.frequency_hz, left)
+            self._listen(command)
+            terms["reward_shake"] = -self.cost_per_second * command.duration_s
+        commit = command is None or self._shakes >= self.shake_budget
+        if commit:
+            terms.update(self._answer_terms())
+            self._done = True
+        reward = terms["reward_shake"] + terms["reward_material"] + terms["reward_weight"]
+        info = self._info(terms, self._capsule_id_loaded())
+        if commit:
+            info["is_success"] = bool(info["predicted_material"] == info["material"])
+        return self._observe(), float(reward), commit, False, info
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        scene = self.backend.render() if hasattr(self.backend, "render") else None
+        audio = None if self._last is None else self._last.shake(len(self._last.segments) - 1)
+        return render_frame(scene, audio, self._belief.probs, MATERIALS)
+
+    def close(self) -> None:
+        self.backend.close()
+
+    def last_recording(self) -> Recording | None:
+        """The audio (and arm data) of the last shaking step, or ``None``."""
+        return self._last
+
+    # ---- internals ---------------------------------------------------------------------------------------
+    def _listen(self, command: ShakeCommand) -> None:
+        rec = self.backend.shake(command)
+        for i in range(len(rec.segments)):
+            self._belief = self.sensing.update(rec.shake(i), rec.sample_rate)
+        self._shakes += command.count
+        self._seconds += command.duration_s
+        self._last_command = command
+        self._last = rec
+
+    def _answer_terms(self) -> dict:
+        capsule = self._capsule
+        if capsule is None:
+            return {"reward_material": 0.0, "reward_weight": 0.0}
+        right = MATERIALS[int(np.argmax(self._belief.probs))] == capsule.material
+        error = abs(self._belief.weight_g - capsule.weight_g) / capsule.weight_g
+        return {"reward_material": 1.0 if right else -self.wrong_penalty,
+                "reward_weight": -self.weight_error_weight * error}
+
+    def _capsule_id_loaded(self) -> str:
+        return self._capsule.id if self._capsule else ""
+
+    def _observe(self) -> np.ndarray:
+        b, c = self._belief, self._last_command
+        obs = np.empty(N_OBS, dtype=np.float32)
+        obs[: len(MATERIALS)] = b.probs
+        lo, hi = FREQUENCY_RANGE_HZ
+        obs[len(MATERIALS):] = (
+            b.weight_g / WEIGHT_SCALE_G,
+            b.weight_std_g / WEIGHT_SCALE_G,
+            self._shakes / self.shake_budget,
+            self._seconds / self._max_seconds,
+            0.0 if c is None else c.angle_deg / 90.0,
+            0.0 if c is None else (c.frequency_hz - lo) / (hi - lo),
+        )
+        return np.clip(obs, 0.0, 1.0, out=obs)
+
+    def _info(self, terms: dict, capsule_id: str) -> dict:
+        b, capsule = self._belief, self._capsule
+        return {
+            "capsule": capsule_id,
+            "material": capsule.material if capsule else "",
+            "weight_g": capsule.weight_g if capsule else math.nan,
+            "predicted_material": MATERIALS[int(np.argmax(b.probs))],
+            "probs": b.probs.copy(),
+            "predicted_weight_g": float(b.weight_g),
+            "weight_std_g": float(b.weight_std_g),
+            "shakes": self._shakes,
+            "seconds": float(self._seconds),
+            **terms,
+        }
+
+
+def _known_capsule(capsule_id: str):
+    try:
+        return get_capsule(capsule_id)
+    except ValueError:
+        return None  # an imported or robot capsule: its true contents are not known here
+
+
+def _make_backend(backend, dataset, noise_gain, noise_dir):
+    if not isinstance(backend, str):
+        return backend
+    if backend == "sim":
+        from ..backends import SimBackend
+
+        return SimBackend(noise_gain=noise_gain, noise_dir=noise_dir)
+    if backend == "replay":
+        if dataset is None:
+            raise ValueError("backend='replay' needs dataset=<a dataset folder>")
+        from ..backends import ReplayBackend
+
+        return ReplayBackend(dataset, noise_gain=noise_gain, noise_dir=noise_dir)
+    if backend == "nico":
+        from ..backends.nico import NicoBackend
+
+        return NicoBackend(noise_gain=noise_gain, noise_dir=noise_dir)
+    raise ValueError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}, or a backend object")
+
+
+def _make_sensing(sensing):
+    from classifiers import SensingCore
+
+    if sensing is None:
+        return SensingCore.load_default()
+    if isinstance(sensing, str | Path):
+        return SensingCore.load(sensing)
+    return sensing
+
+
+def _check_compatible(core, backend) -> None:
+    """A core trained on another simulator's audio would hear features it was not trained on."""
+    trained = (getattr(core, "fingerprint", None) or {}).get("sim_version")
+    if getattr(backend, "name", None) == "sim" and trained is not None and str(trained) != SIM_VERSION:
+        raise ValueError(f"the sensing core was trained on simulator version {trained}, this simulator is "
+                         f"{SIM_VERSION}: retrain it (python -m classifiers.train_default --data DIR)")

@@ -1,0 +1,217 @@
+"""The sensing core: front end vs librosa, networks, streaming = offline, checkpoints, training, paper command."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from classifiers import (
+    Belief,
+    CheckpointMismatchError,
+    FeatureSettings,
+    PaperMaterialNet,
+    PaperWeightNet,
+    SensingCore,
+    SharedTrunkNet,
+    StreamingNet,
+    load_checkpoint,
+    mfcc,
+)
+from classifiers import sensing as sensing_mod
+from classifiers.train import evaluate_streaming, expected_calibration_error, train_streaming
+from nico_shake_env.capsules import MATERIALS
+
+torch.set_num_threads(1)
+
+CAPSULES_SMALL = ["coins-1", "coins-3", "rice-1", "rice-3", "sand-1", "sand-3"]
+
+
+@pytest.fixture(scope="module")
+def sim_clips():
+    from classifiers.simdata import make_sim_clips
+
+    return make_sim_clips(CAPSULES_SMALL, handovers=2, shakes=6, seed=3)  # ego noise and background on
+
+
+def _noise_clip(n=30_000, seed=0):
+    rng = np.random.default_rng(seed)
+    return (0.05 * rng.standard_normal((n, 2)) * np.linspace(0.1, 1, n)[:, None]).astype(np.float32)
+
+
+# ---- front end -------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("n_mfcc", [21, 27])
+def test_mfcc_matches_librosa(n_mfcc):
+    import librosa
+
+    audio = _noise_clip()
+    s = FeatureSettings(n_mfcc=n_mfcc, level=False)
+    ours = mfcc(audio, s)
+    y = audio.mean(1).astype(np.float64)
+    y = y / np.abs(y).max()
+    ref = librosa.feature.mfcc(y=y, sr=48_000, n_mfcc=n_mfcc, n_fft=1440, hop_length=720, win_length=1440,
+                               window="hann", center=True, pad_mode="constant", n_mels=40, fmin=0.0,
+                               fmax=None).T
+    assert ours.shape == ref.shape == (42, n_mfcc)
+    np.testing.assert_allclose(ours, ref, atol=2e-3, rtol=1e-5)
+
+
+def test_feature_options():
+    audio = _noise_clip()
+    both = mfcc(audio, FeatureSettings(channels="both", level=True))
+    assert both.shape == (42, 2 * 27 + 1)
+    quiet = mfcc(audio * 0.1, FeatureSettings())
+    loud = mfcc(audio, FeatureSettings())
+    np.testing.assert_allclose(quiet[:, :-1], loud[:, :-1], atol=1e-3)  # normalised: same MFCC
+    assert loud[0, -1] - quiet[0, -1] == pytest.approx(2.0, abs=1e-4)  # level channel: +20 dB = +2 bels
+    with pytest.raises(ValueError, match="NaN"):
+        mfcc(np.full((1000, 2), np.nan, np.float32), FeatureSettings())
+    with pytest.raises(ValueError, match="channels"):
+        FeatureSettings(channels="left")
+
+
+def test_feature_settings_round_trip():
+    s = FeatureSettings(n_mfcc=21, channels="both")
+    assert FeatureSettings.from_dict(s.to_dict()) == s
+    assert s != FeatureSettings()
+    assert set(s.differences(FeatureSettings())) == {"n_mfcc", "channels"}
+
+
+# ---- networks --------------------------------------------------------------------------------------------
+
+def test_networks_variable_length_ignores_padding():
+    torch.manual_seed(0)
+    x = torch.randn(2, 30, 21)
+    for net in (PaperMaterialNet(21, hidden=(32, 16)), PaperWeightNet(21, hidden=(32, 16)),
+                SharedTrunkNet(21, hidden=(32, 16))):
+        net.eval()
+        with torch.no_grad():
+            full = net(x, torch.tensor([30, 20]))
+            short = net(x[1:, :20], torch.tensor([20]))
+        first = full[0] if isinstance(full, tuple) else full
+        again = short[0] if isinstance(short, tuple) else short
+        torch.testing.assert_close(first[1], again[0], atol=1e-5, rtol=1e-5)
+
+
+def test_ece():
+    probs = np.array([[0.9, 0.1], [0.9, 0.1], [0.6, 0.4], [0.6, 0.4]])
+    assert expected_calibration_error(probs, np.array([0, 0, 0, 1])) == pytest.approx(0.1 / 2 + 0.1 / 2)
+
+
+# ---- streaming core --------------------------------------------------------------------------------------
+
+def _untrained_core(seed=0):
+    torch.manual_seed(seed)
+    s = FeatureSettings()
+    return SensingCore(StreamingNet(s.n_features), s)
+
+
+def test_streaming_equals_offline():
+    core = _untrained_core()
+    clips = [_noise_clip(n, seed=i) for i, n in enumerate([30_000, 48_000, 24_000, 30_000])]
+    prior = core.reset()
+    assert prior.probs.sum() == pytest.approx(1.0) and prior.shakes == 0
+    for k, clip in enumerate(clips, start=1):
+        streamed = core.update(clip)
+        offline = core.predict_offline(clips[:k])
+        assert streamed.shakes == offline.shakes == k
+        assert streamed.probs.dtype == np.float32 and streamed.probs.shape == (len(MATERIALS),)
+        assert streamed.probs.sum() == pytest.approx(1.0, abs=1e-6)
+        np.testing.assert_allclose(streamed.probs, offline.probs, atol=1e-5)
+        assert streamed.weight_g == pytest.approx(offline.weight_g, abs=1e-4)
+        assert streamed.weight_std_g == pytest.approx(offline.weight_std_g, abs=1e-4)
+    core.reset()
+    np.testing.assert_allclose(core.update(clips[0]).probs, core.predict_offline(clips[:1]).probs, atol=1e-5)
+
+
+def test_sample_rate_and_shape_checks():
+    core = _untrained_core()
+    belief = core.update(_noise_clip(27_563), sample_rate=44_100)  # resampled to 48 kHz
+    assert isinstance(belief, Belief) and math.isfinite(belief.weight_g)
+    with pytest.raises(ValueError, match="stereo"):
+        core.update(np.zeros((1000, 3), np.float32))
+    with pytest.raises(ValueError):
+        core.update(np.zeros((0, 2), np.float32))
+
+
+# ---- checkpoints -----------------------------------------------------------------------------------------
+
+def test_checkpoint_round_trip_and_mismatches(tmp_path):
+    core = _untrained_core(1)
+    path = core.save(tmp_path / "core.pt", data_sha256="abc")
+    raw = torch.load(path, weights_only=True)
+    assert raw["labels"] == list(MATERIALS) and raw["fingerprint"]["data_sha256"] == "abc"
+    loaded = SensingCore.load(path)
+    clips = [_noise_clip(seed=5), _noise_clip(seed=6)]
+    a, b = core.predict_offline(clips), loaded.predict_offline(clips)
+    np.testing.assert_allclose(a.probs, b.probs, atol=1e-7)
+    assert a.weight_g == pytest.approx(b.weight_g)
+    with pytest.raises(CheckpointMismatchError, match="n_mfcc") as err:
+        SensingCore.load(path, features=FeatureSettings(n_mfcc=21))
+    assert err.value.field == "features.n_mfcc"
+    with pytest.raises(CheckpointMismatchError, match="labels"):
+        load_checkpoint(path, labels=tuple(reversed(MATERIALS)))
+    with pytest.raises(CheckpointMismatchError, match="sim_version"):
+        load_checkpoint(path, sim="not-this-one")
+
+
+def test_load_default_missing_names_the_command(tmp_path, monkeypatch):
+    monkeypatch.setattr(sensing_mod, "DEFAULT_CHECKPOINT", tmp_path / "nope.pt")
+    with pytest.raises(FileNotFoundError, match="classifiers.train_default"):
+        SensingCore.load_default()
+
+
+def test_shipped_checkpoint_matches_current_code():
+    from classifiers.checkpoint import sim_version
+
+    if not sensing_mod.DEFAULT_CHECKPOINT.is_file():
+        pytest.skip(f"no shipped checkpoint yet ({sensing_mod.TRAIN_DEFAULT_COMMAND} makes it)")
+    core = SensingCore.load_default()
+    assert core.fingerprint["sim_version"] == sim_version()
+    assert core.features == FeatureSettings(sample_rate=core.features.sample_rate)
+
+
+# ---- training --------------------------------------------------------------------------------------------
+
+def test_short_training_learns(sim_clips):
+    train = [c for c in sim_clips if c.group.endswith("/h0")]
+    val = [c for c in sim_clips if c.group.endswith("/h1")]
+    result = train_streaming(train, val, max_shakes=6, max_epochs=8, steps_per_epoch=8, patience=3, seed=0)
+    hist = result.history
+    assert hist[-1]["train_loss"] < hist[0]["train_loss"]
+    assert min(h["val_loss"] for h in hist) < hist[0]["val_loss"]
+    report = evaluate_streaming(result.model, val, result.features, ks=(1, 2, 4))
+    assert report["4"]["accuracy"] > 0.5  # chance: 1/3 (three materials)
+    for k in ("1", "2", "4"):
+        assert 0.0 <= report[k]["ece"] <= 1.0
+
+
+def test_paper_command_on_tiny_dataset(sim_clips, tmp_path):
+    pytest.importorskip("nico_shake_env.dataset")
+    from nico_shake_env.dataset import DatasetWriter
+
+    root = tmp_path / "ds"
+    writer = DatasetWriter(root, {"backend": "sim", "sample_rate": 48_000, "materials": list(MATERIALS)},
+                           audio_format="wav")
+    for i, c in enumerate(sim_clips):
+        capsule, handover = c.group.split("/h")
+        writer.add(c.audio, 48_000, clip_id=f"c{i:03d}", capsule_id=capsule, material=MATERIALS[c.material],
+                   weight_g=c.weight_g, handover=int(handover), shake_index=i % 6, angle_deg=0.0,
+                   frequency_hz=1.0, backend="sim", group=c.group)
+    from classifiers.paper import main, split_sizes
+
+    assert split_sizes(1080) == (1000, 80) and split_sizes(2000) == (1000, 80) and split_sizes(72) == (67, 5)
+    out = tmp_path / "out"
+    main(["--data", str(root), "--out", str(out), "--splits", "1", "--max-epochs", "1", "--split", "handover",
+          "--quiet"])
+    res = json.loads((out / "results.json").read_text())
+    assert 0.0 <= res["material"]["accuracy"] <= 1.0
+    assert set(res["material"]["per_class_accuracy"]) == set(MATERIALS)
+    assert res["weight"]["mae_g"] > 0 and res["weight"]["baseline_mae_g"] > 0
+    for name in ("table1_confusion.md", "table1_confusion.csv", "table2_weight.md", "table2_weight.csv",
+                 "confusion.png"):
+        assert (out / name).is_file(), name

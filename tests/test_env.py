@@ -1,0 +1,205 @@
+"""NicoShake-v0 as Gymnasium and Stable-Baselines3 expect it, on every backend that runs here."""
+
+import pickle
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import nico_shake_env  # noqa: F401  (registers NicoShake-v0)
+from nico_shake_env import ShakeCommand
+from nico_shake_env.envs import NicoShakeEnv
+from nico_shake_env.record import record
+from nico_shake_env.wrappers import ContinuousShake
+
+CAPS = ("rice-1", "coins-2", "sand-3")
+# Warnings the checkers may raise that do not point at a fault of the env (the allow-list).
+ALLOWED: tuple[str, ...] = ()
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("grid")
+    record(out, protocol="grid", capsules=list(CAPS), shakes=9, handovers=1, seed=5, progress=False)
+    return out
+
+
+def _make(backend, dataset=None, **kw):
+    if backend == "replay":
+        kw["dataset"] = dataset
+    return gym.make("nico_shake_env:NicoShake-v0", backend=backend, capsules=CAPS, **kw)
+
+
+def _strict(fn, *args, allowed=ALLOWED, **kwargs):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        fn(*args, **kwargs)
+    bad = [w for w in caught if not any(a in str(w.message) for a in allowed)]
+    assert not bad, [str(w.message) for w in bad]
+
+
+@pytest.mark.parametrize("backend", ["sim", "replay"])
+def test_env_checkers_pass(backend, dataset):
+    env = _make(backend, dataset)
+    _strict(gym_check_env, env.unwrapped, skip_render_check=True)
+    _strict(sb3_check_env, env.unwrapped, warn=True)
+    env.close()
+
+
+def test_checkers_pass_on_the_box_wrapper(dataset):
+    env = ContinuousShake(NicoShakeEnv(backend="replay", dataset=dataset, capsules=CAPS))
+    wrapped = ("We recommend using the raw environment",)  # the wrapper is what is checked here
+    _strict(gym_check_env, env, skip_render_check=True, allowed=wrapped)
+    _strict(sb3_check_env, env, warn=True, allowed=wrapped)
+    assert env.action([1.0, 0, 0, 0]) == 0
+    assert env.unwrapped.decode_action(env.action([-1, -1, -1, -1])) == ShakeCommand(0, 0.75, 1)
+    with pytest.raises(ValueError, match="outside the action space"):
+        env.action([2.0, 0, 0, 0])
+
+
+def test_spaces_and_decoding(dataset):
+    env = _make("replay", dataset).unwrapped
+    assert env.action_space == gym.spaces.Discrete(19)
+    assert env.observation_space.shape == (16,) and env.observation_space.dtype == np.float32
+    assert env.decode_action(0) is None
+    assert env.decode_action(1) == ShakeCommand(0, 0.75, 1)
+    assert env.decode_action(18) == ShakeCommand(90, 1.5, 2)
+
+
+def _rollout(env, seed, actions):
+    obs, info = env.reset(seed=seed)
+    out = [(obs, info)]
+    for a in actions:
+        obs, reward, terminated, truncated, info = env.step(a)
+        out.append((obs, reward, terminated, truncated, info))
+        if terminated:
+            break
+    return out
+
+
+def _same(a, b):
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, tuple | list):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, np.ndarray):
+        return np.array_equal(a, b)
+    return a == b or (a != a and b != b)
+
+
+@pytest.mark.parametrize("backend", ["sim", "replay"])
+def test_same_seed_same_actions_same_everything(backend, dataset):
+    actions = [3, 12, 5, 0]
+    a = _rollout(_make(backend, dataset), 11, actions)
+    b = _rollout(_make(backend, dataset), 11, actions)
+    assert _same(a, b)
+    c = _rollout(_make(backend, dataset), 12, actions)
+    assert not _same(a, c)
+
+
+def test_episode_rewards_and_info(dataset):
+    env = _make("replay", dataset, cost_per_second=0.1, shake_budget=3)
+    obs, info = env.reset(seed=0, options={"capsule": "coins-2"})
+    assert info["capsule"] == "coins-2" and info["material"] == "coins" and info["shakes"] == 0
+    assert np.allclose(obs[:10], 0.1) and obs[12] == 0.0
+    obs, reward, terminated, truncated, info = env.step(6)  # 0 deg, 1.5 Hz, 2 shakes: 1.33 s
+    assert not terminated and not truncated and info["shakes"] == 2
+    assert reward == pytest.approx(-0.1 * 2 / 1.5) == info["reward_shake"]
+    assert obs[12] == pytest.approx(2 / 3) and "is_success" not in info
+    obs, reward, terminated, truncated, info = env.step(2)  # 2 more shakes, 1 left in the budget
+    assert terminated and info["shakes_clipped"] == 1 and info["shakes"] == 3  # the budget commits
+    right = info["predicted_material"] == "coins"
+    assert info["reward_material"] == (1.0 if right else -1.0) and info["is_success"] == right
+    expected = -0.5 * abs(info["predicted_weight_g"] - 39.1) / 39.1
+    assert info["reward_weight"] == pytest.approx(expected)
+    assert reward == pytest.approx(info["reward_shake"] + info["reward_material"] + info["reward_weight"])
+    assert all(isinstance(v, int | float | str | bool | np.ndarray) for v in info.values())
+    assert env.unwrapped.last_recording().audio.shape[1] == 2
+
+
+def test_bad_input(dataset):
+    env = _make("replay", dataset)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="outside the action space"):
+        env.step(19)
+    with pytest.raises(ValueError, match="outside the action space"):
+        env.step(-1)
+    env.step(0)
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(1)
+    with pytest.raises(ValueError, match="not one of this env's capsules"):
+        env.reset(options={"capsule": "gravel-1"})
+    with pytest.raises(ValueError, match="valid: sim, replay, nico"):
+        gym.make("nico_shake_env:NicoShake-v0", backend="moon")
+    with pytest.raises(ValueError, match="needs dataset"):
+        gym.make("nico_shake_env:NicoShake-v0", backend="replay")
+    with pytest.raises(ValueError, match="not in the replay dataset"):
+        gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=dataset, capsules=["gravel-1"])
+
+
+def test_missing_checkpoint_says_how_to_make_one(tmp_path):
+    with pytest.raises(FileNotFoundError, match="train_default"):
+        gym.make("nico_shake_env:NicoShake-v0", sensing=tmp_path / "none.pt")
+
+
+def test_core_trained_on_another_simulator_is_refused():
+    from classifiers import SensingCore
+
+    core = SensingCore.load_default()
+    core.fingerprint = dict(core.fingerprint, sim_version="0-old")
+    with pytest.raises(ValueError, match="simulator version 0-old"):
+        gym.make("nico_shake_env:NicoShake-v0", sensing=core)
+
+
+def test_pickle_round_trip(dataset):
+    env = _make("replay", dataset)
+    clone = pickle.loads(pickle.dumps(env))
+    assert _same(_rollout(env, 4, [1, 0]), _rollout(clone, 4, [1, 0]))
+
+
+def test_subproc_vec_env_with_spawn(dataset):
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    vec = SubprocVecEnv([lambda: _make("replay", dataset)] * 2, start_method="spawn")
+    vec.seed(0)
+    obs = vec.reset()
+    obs, rewards, dones, infos = vec.step(np.array([1, 0]))
+    assert obs.shape == (2, 16) and dones[1] and not dones[0]
+    vec.close()
+
+
+@pytest.mark.parametrize("algo", ["PPO", "A2C", "DQN"])
+def test_sb3_algorithms_run(algo, dataset):
+    import stable_baselines3 as sb3
+
+    env = _make("replay", dataset)
+    kwargs = {"n_steps": 64} if algo in ("PPO", "A2C") else {"learning_starts": 32}
+    if algo == "PPO":
+        kwargs["batch_size"] = 32
+    model = getattr(sb3, algo)("MlpPolicy", env, seed=0, device="cpu", **kwargs)
+    model.learn(total_timesteps=200)
+    action, _ = model.predict(env.reset(seed=0)[0], deterministic=True)
+    assert env.action_space.contains(int(action))
+
+
+def test_rgb_array_frames(dataset):
+    for backend in ("sim", "replay"):
+        env = _make(backend, dataset, render_mode="rgb_array")
+        env.reset(seed=0)
+        env.step(1)
+        frame = env.render()
+        assert frame.shape == (480, 960, 3) and frame.dtype == np.uint8 and frame.std() > 5
+        env.close()
+
+
+def test_record_video(dataset, tmp_path):
+    pytest.importorskip("moviepy")
+    env = gym.wrappers.RecordVideo(_make("replay", dataset, render_mode="rgb_array"), str(tmp_path))
+    env.reset(seed=0)
+    env.step(1)
+    env.step(0)
+    env.close()
+    assert list(tmp_path.glob("*.mp4"))
