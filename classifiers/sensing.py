@@ -157,10 +157,18 @@ class SensingCore:
 
     def update(self, audio: np.ndarray, sample_rate: int = 48_000) -> Belief:
         """Hear one more shake; returns the belief after all shakes since :meth:`reset`."""
+        return self.update_encoded(self.encode(audio, sample_rate))
+
+    def encode(self, audio: np.ndarray, sample_rate: int = 48_000) -> torch.Tensor:
+        """The shake-level embedding (E,) of one shake: what a caller may cache for a recorded clip."""
         x = torch.from_numpy(self.frames(audio, sample_rate))[None]
         with torch.inference_mode():
-            emb = self.model.encode(x)
-            self._state, logits, mean_z, log_std_z = self.model.step(emb, self._state)
+            return self.model.encode(x)[0]
+
+    def update_encoded(self, embedding: torch.Tensor) -> Belief:
+        """:meth:`update` from a shake's embedding (from :meth:`encode`)."""
+        with torch.inference_mode():
+            self._state, logits, mean_z, log_std_z = self.model.step(embedding[None], self._state)
         self._belief = self._to_belief(logits[0], mean_z[0], log_std_z[0], self._belief.shakes + 1)
         return self._belief
 

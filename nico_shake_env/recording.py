@@ -31,6 +31,9 @@ class Recording:
     command : ShakeCommand
     capsule_id : str or None
         None where the backend does not know what it holds (the real robot).
+    clip_ids : tuple of str or None
+        For replayed audio heard exactly as recorded: the dataset clip of each shake (lets a listener cache
+        what it computed from a clip). None for live audio or audio with noise mixed in.
     """
 
     audio: np.ndarray
@@ -40,6 +43,7 @@ class Recording:
     joints: dict[str, np.ndarray] = field(default_factory=dict)
     joint_times_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     capsule_id: str | None = None
+    clip_ids: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         audio = self.audio

@@ -203,3 +203,16 @@ def test_record_video(dataset, tmp_path):
     env.step(0)
     env.close()
     assert list(tmp_path.glob("*.mp4"))
+
+
+def test_cached_replay_belief_equals_hearing_the_clips(dataset):
+    env = _make("replay", dataset).unwrapped
+    env.reset(seed=3, options={"capsule": "rice-1"})
+    heard = []
+    for action in (1, 8, 1):  # the first clip comes back from the cache on the third step
+        env.step(action)
+        rec = env.last_recording()
+        heard += [rec.shake(i) for i in range(len(rec.segments))]
+    offline = env.sensing.predict_offline(heard)
+    assert np.allclose(env._belief.probs, offline.probs, atol=1e-5)
+    assert env._belief.weight_g == pytest.approx(offline.weight_g, abs=1e-3)

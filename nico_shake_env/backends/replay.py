@@ -118,12 +118,13 @@ class ReplayBackend:
             raise RuntimeError("ReplayBackend.shake called before load(capsule)")
         key = self._movement(command)
         clips = self._cache[self._capsule]
-        parts = []
+        parts, chosen = [], []
         for _ in range(command.count):
             pool = self._unused.get(key)
             if not pool:  # every repetition has been heard: start over
                 pool = self._unused[key] = list(self._movements[key])
-            parts.append(clips[pool.pop(int(self._rng.integers(len(pool))))])
+            chosen.append(pool.pop(int(self._rng.integers(len(pool)))))
+            parts.append(clips[chosen[-1]])
         audio = np.concatenate(parts) if len(parts) > 1 else parts[0].copy()
         if self._noise is not None:
             audio = mix_external(audio, self._noise.sample(len(audio), self._rng), self.noise_gain)
@@ -134,6 +135,7 @@ class ReplayBackend:
             segments=tuple((int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True)),
             command=command,
             capsule_id=self._capsule,
+            clip_ids=None if self._noise is not None else tuple(self.dataset.rows[i].clip_id for i in chosen),
         )
 
     def close(self) -> None:

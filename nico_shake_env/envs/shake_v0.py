@@ -148,6 +148,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
         self._max_seconds = self.shake_budget / FREQUENCY_RANGE_HZ[0]
         self._done = True
         self._last: Recording | None = None
+        self._encoded: dict[str, object] = {}  # shake embeddings of replayed clips, by clip id
 
     # ---- the action grid ---------------------------------------------------------------------------------
     def decode_action(self, action: int) -> ShakeCommand | None:
@@ -216,7 +217,14 @@ class NicoShakeEnv(gym.Env, EzPickle):
     def _listen(self, command: ShakeCommand) -> None:
         rec = self.backend.shake(command)
         for i in range(len(rec.segments)):
-            self._belief = self.sensing.update(rec.shake(i), rec.sample_rate)
+            if rec.clip_ids is not None and hasattr(self.sensing, "encode"):
+                # A replayed clip sounds the same every time: encode it once (the replay speed comes from here).
+                clip = rec.clip_ids[i]
+                if clip not in self._encoded:
+                    self._encoded[clip] = self.sensing.encode(rec.shake(i), rec.sample_rate)
+                self._belief = self.sensing.update_encoded(self._encoded[clip])
+            else:
+                self._belief = self.sensing.update(rec.shake(i), rec.sample_rate)
         self._shakes += command.count
         self._seconds += command.duration_s
         self._last_command = command
