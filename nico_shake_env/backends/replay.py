@@ -11,7 +11,6 @@ is not repeated within an episode (one ``load``) until all have been used. Exter
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +23,8 @@ from ..recording import Recording
 
 __all__ = ["ReplayBackend"]
 
+_SHARED_CLIPS: dict[str, dict[int, np.ndarray]] = {}  # dataset root -> clip index -> audio
+
 
 class ReplayBackend:
     """Clips of a dataset folder, served shake by shake.
@@ -35,8 +36,10 @@ class ReplayBackend:
         Seeds the Generator used when ``load`` is given none.
     noise_gain, noise_dir :
         As for :class:`~nico_shake_env.backends.SimBackend`.
-    cache_capsules : int
-        How many capsules' clips stay in memory (each capsule's clips are read when it is loaded).
+
+    A capsule's clips are read (and checked) the first time it is loaded and then stay in memory, shared
+    by every ReplayBackend of the same dataset in the process (a ``DummyVecEnv`` of n envs holds one copy):
+    about 0.4 GB for a 1080-clip grid dataset.
     """
 
     name = "replay"
@@ -50,7 +53,6 @@ class ReplayBackend:
         noise_dir: str | Path | None = None,
         max_angle_deg: float = 22.5,
         max_frequency_ratio: float = 1.5,
-        cache_capsules: int = 4,
     ) -> None:
         if not 0.0 <= noise_gain <= 1.0:
             raise ValueError(f"noise_gain must be in [0, 1], got {noise_gain!r}")
@@ -64,8 +66,7 @@ class ReplayBackend:
         self._by_capsule: dict[str, list[int]] = {}
         for i, row in enumerate(self.dataset.rows):
             self._by_capsule.setdefault(row.capsule_id, []).append(i)
-        self._cache: OrderedDict[str, dict[int, np.ndarray]] = OrderedDict()
-        self._cache_size = cache_capsules
+        self._clips = _SHARED_CLIPS.setdefault(str(self.dataset.root.resolve()), {})
         self._capsule: str | None = None
         self._unused: dict[tuple[float, float], list[int]] = {}
 
@@ -88,12 +89,9 @@ class ReplayBackend:
             row = self.dataset.rows[i]
             self._movements.setdefault((row.angle_deg, row.frequency_hz), []).append(i)
         self._nearest: dict[tuple[float, float], tuple[float, float]] = {}
-        if capsule_id in self._cache:
-            self._cache.move_to_end(capsule_id)
-        else:
-            self._cache[capsule_id] = {i: self.dataset.audio(i) for i in self._by_capsule[capsule_id]}
-            while len(self._cache) > self._cache_size:
-                self._cache.popitem(last=False)
+        for i in self._by_capsule[capsule_id]:
+            if i not in self._clips:
+                self._clips[i] = self.dataset.audio(i)
 
     def _movement(self, command: ShakeCommand) -> tuple[float, float]:
         """The recorded (angle, frequency) nearest to ``command`` (see the module docstring)."""
@@ -117,7 +115,7 @@ class ReplayBackend:
         if self._capsule is None:
             raise RuntimeError("ReplayBackend.shake called before load(capsule)")
         key = self._movement(command)
-        clips = self._cache[self._capsule]
+        clips = self._clips
         parts, chosen = [], []
         for _ in range(command.count):
             pool = self._unused.get(key)
@@ -139,5 +137,4 @@ class ReplayBackend:
         )
 
     def close(self) -> None:
-        self._cache.clear()
         self._capsule = None

@@ -157,6 +157,10 @@ class NicoShakeEnv(gym.Env, EzPickle):
             raise ValueError(f"action {action!r} is outside the action space {self.action_space}")
         return None if int(action) == 0 else self.commands[int(action) - 1]
 
+    def action_masks(self) -> np.ndarray:
+        """For MaskablePPO: every action is allowed at every step (bool (n,))."""
+        return np.ones(self.action_space.n, dtype=bool)
+
     # ---- the Gymnasium API -------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)

@@ -36,6 +36,7 @@ class RobotConfig:
     wrist_sign: float
     grip_torque_limit: float
     pose_speed_deg_s: float
+    hand_speed_deg_s: float
     max_speed_deg_s: dict[str, float]
     reach_tolerance_deg: float
     reach_grace_s: float
@@ -114,7 +115,8 @@ class RobotConfig:
             pypot=pypot, source=source, elbow=elbow, wrist=wrist, fingers=fingers, limits=limits, poses=poses,
             shake_low_deg=low, shake_high_deg=high, wrist_zero_deg=zero, wrist_sign=sign,
             grip_torque_limit=float(ours.get("grip_torque_limit_percent", 40)),
-            pose_speed_deg_s=float(ours.get("pose_speed_deg_s", 40)), max_speed_deg_s=caps,
+            pose_speed_deg_s=float(ours.get("pose_speed_deg_s", 40)),
+            hand_speed_deg_s=float(ours.get("hand_speed_deg_s", 100)), max_speed_deg_s=caps,
             reach_tolerance_deg=float(ours.get("reach_tolerance_deg", 3.0)),
             reach_grace_s=float(ours.get("reach_grace_s", 0.25)),
             pose_timeout_s=float(ours.get("pose_timeout_s", 8.0)),

@@ -44,8 +44,12 @@ def import_sounddevice():
 def find_input_device(sd, name: str, channels: int = 2) -> int:
     """Index of the first input device whose name contains ``name`` (case-insensitive) with ``channels``."""
     devices = sd.query_devices()
-    for i, d in enumerate(devices):
-        if name.lower() in d["name"].lower() and d["max_input_channels"] >= channels:
+    fits = [i for i, d in enumerate(devices) if d["max_input_channels"] >= channels]
+    for i in fits:  # an exact name first (ALSA lists "x_raw" next to "x"), then the first that contains it
+        if devices[i]["name"].split(",")[0].lower() == name.lower():
+            return i
+    for i in fits:
+        if name.lower() in devices[i]["name"].lower():
             return i
     have = [f"{d['name']!r} ({d['max_input_channels']} in)" for d in devices if d["max_input_channels"] > 0]
     raise ValueError(f"no input device with {channels} channels has {name!r} in its name; input devices: "
@@ -59,7 +63,7 @@ class Ears:
         self.sd = import_sounddevice()
         self.device_name = device
         self.sample_rate = int(sample_rate)
-        self.device = find_input_device(self.sd, device)
+        find_input_device(self.sd, device)  # fail now, not at the first shake
 
     def record(self, frames: int) -> Recorder:
         """A started recording of ``frames`` samples (read on a thread); ``.result()`` waits for it."""
@@ -78,8 +82,9 @@ class Recorder:
         self._buf = np.zeros((self.frames, 2), dtype=np.int16)
         self._got = 0
         self._stop = threading.Event()
+        device = find_input_device(ears.sd, ears.device_name)  # indices change when PortAudio re-initialises
         self.stream = ears.sd.InputStream(samplerate=ears.sample_rate, channels=2, dtype="int16",
-                                          device=ears.device, blocksize=BLOCK)
+                                          device=device, blocksize=BLOCK)
         self.stream.start()
         self._thread = threading.Thread(target=self._run, name="nico-ears", daemon=True)
         self._thread.start()

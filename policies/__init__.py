@@ -1,0 +1,11 @@
+"""Shaking policies for NicoShake-v0, all with ``reset()`` and ``act(obs, info) -> action``."""
+
+from .base import COMMIT, Policy, action_of
+from .learned import ALGOS, LearnedPolicy, algo_class
+from .rollout import Episode, rollout, schedule
+from .rules import PAPER_COMMAND, FixedPolicy, RandomPolicy, ThresholdPolicy, VotePolicy
+
+__all__ = [
+    "ALGOS", "COMMIT", "PAPER_COMMAND", "Episode", "FixedPolicy", "LearnedPolicy", "Policy", "RandomPolicy",
+    "ThresholdPolicy", "VotePolicy", "action_of", "algo_class", "rollout", "schedule",
+]

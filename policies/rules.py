@@ -1,0 +1,103 @@
+"""Hand-written shaking policies: fixed shaking, a belief threshold, NICO's vote rule, and random."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from nico_shake_env import ShakeCommand
+
+from .base import COMMIT, action_of
+
+__all__ = ["PAPER_COMMAND", "FixedPolicy", "RandomPolicy", "ThresholdPolicy", "VotePolicy"]
+
+PAPER_COMMAND = ShakeCommand(0.0, 1.0, 1)  # the paper's movement: wrist at 0 degrees, about 1 Hz
+
+
+@dataclass
+class FixedPolicy:
+    """Shake ``n`` times with one command, then commit (n = 1 is the paper's single-clip protocol)."""
+
+    env: object
+    n: int
+    command: ShakeCommand = PAPER_COMMAND
+    kind: str = "fixed"
+
+    def __post_init__(self) -> None:
+        self.name = f"fixed-{self.n}"
+        self._action = action_of(self.env, self.command)
+
+    def reset(self) -> None:
+        pass
+
+    def act(self, obs: np.ndarray, info: dict) -> int:
+        return COMMIT if info["shakes"] >= self.n else self._action
+
+
+@dataclass
+class ThresholdPolicy:
+    """Shake until the top material probability reaches ``tau``, then commit (Lepora et al. 2013)."""
+
+    env: object
+    tau: float
+    command: ShakeCommand = PAPER_COMMAND
+    kind: str = "threshold"
+
+    def __post_init__(self) -> None:
+        self.name = f"threshold-{self.tau:g}"
+        self._action = action_of(self.env, self.command)
+
+    def reset(self) -> None:
+        pass
+
+    def act(self, obs: np.ndarray, info: dict) -> int:
+        return COMMIT if info["shakes"] > 0 and float(np.max(info["probs"])) >= self.tau else self._action
+
+
+@dataclass
+class VotePolicy:
+    """NICO's demo rule: three shakes, answer if the last ``votes`` predictions agree, else shake again.
+
+    The demo classified every clip on its own; here a vote is the streaming belief's top material after
+    each shake, so later votes also carry the earlier shakes' evidence.
+    """
+
+    env: object
+    votes: int = 3
+    command: ShakeCommand = PAPER_COMMAND
+    kind: str = "vote"
+    _history: list = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.name = f"vote-{self.votes}"
+        self._action = action_of(self.env, self.command)
+
+    def reset(self) -> None:
+        self._history = []
+
+    def act(self, obs: np.ndarray, info: dict) -> int:
+        if info["shakes"] > len(self._history):
+            self._history.append(info["predicted_material"])
+        last = self._history[-self.votes:]
+        return COMMIT if len(last) == self.votes and len(set(last)) == 1 else self._action
+
+
+@dataclass
+class RandomPolicy:
+    """Uniform over the env's actions (commit included), from its own seeded Generator."""
+
+    env: object
+    seed: int = 0
+    kind: str = "random"
+    name: str = "random"
+
+    def __post_init__(self) -> None:
+        self._n = int(self.env.action_space.n)
+        self._rng = np.random.default_rng(self.seed)
+
+    def reset(self) -> None:
+        pass
+
+    def act(self, obs: np.ndarray, info: dict) -> int:
+        return int(self._rng.integers(self._n))
