@@ -1,0 +1,205 @@
+"""``python evaluate.py --model PATH --out DIR``: every policy on the same schedule, learned versus fixed.
+
+The benchmark replays its own dataset, recorded from the simulator on first use with seed
+:data:`~policies.training.BENCHMARK_DATA_SEED` (disjoint from the sensing core's and the agent's data).
+Each capsule is played equally often and every policy sees the same (capsule, seed) schedule.
+
+Writes ``benchmark.json``, ``benchmark.md`` and PNG plots: accuracy against mean shakes
+(``tradeoff.png``), per-material accuracy (``per_material.png``) and the learned policy's choice of
+movements per material (``learned_actions.png``); with ``--noise-gains`` one set per gain (``g0.1/`` ...).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from nico_shake_env import MATERIALS
+
+from .learned import LearnedPolicy
+from .rollout import Episode, rollout, schedule
+from .rules import FixedPolicy, RandomPolicy, ThresholdPolicy, VotePolicy
+from .training import BENCHMARK_DATA_SEED, REPO, ensure_dataset
+
+__all__ = ["THRESHOLDS", "main", "run_benchmark", "summarise"]
+
+BENCHMARK_DATA = REPO / "data" / "benchmark"
+THRESHOLDS = (0.5, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99, 0.995)
+FIXED_N = tuple(range(1, 9))
+
+
+def wilson_ci(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95 % Wilson score interval of a proportion."""
+    if n == 0:
+        return (math.nan, math.nan)
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return (centre - half, centre + half)
+
+
+def summarise(kind: str, episodes: list[Episode]) -> dict:
+    """The benchmark's row for one policy."""
+    correct = sum(e.correct for e in episodes)
+    errors = [abs(e.predicted_weight_g - e.weight_g) for e in episodes if not math.isnan(e.weight_g)]
+    return {
+        "kind": kind,
+        "accuracy": correct / len(episodes),
+        "accuracy_ci95": list(wilson_ci(correct, len(episodes))),
+        "weight_mae_g": float(np.mean(errors)) if errors else math.nan,
+        "mean_shakes": float(np.mean([e.shakes for e in episodes])),
+        "mean_seconds": float(np.mean([e.seconds for e in episodes])),
+        "mean_return": float(np.mean([e.ret for e in episodes])),
+        "episodes": len(episodes),
+        "per_material_accuracy": {m: float(np.mean([e.correct for e in episodes if e.material == m]))
+                                  for m in MATERIALS if any(e.material == m for e in episodes)},
+    }
+
+
+def _policies(env, model: Path | None):
+    yield from (FixedPolicy(env, n) for n in FIXED_N)
+    yield from (ThresholdPolicy(env, tau) for tau in THRESHOLDS)
+    yield VotePolicy(env)
+    yield RandomPolicy(env, seed=0)
+    if model is not None:
+        yield LearnedPolicy(model)
+
+
+def run_benchmark(env, plan, *, model: Path | None) -> tuple[dict, dict[str, list[Episode]]]:
+    """All policies on ``plan``; returns (``{"policies": {name: row}, "schedule": plan}``, episodes by name)."""
+    rows, runs = {}, {}
+    for policy in _policies(env, model):
+        runs[policy.name] = episodes = rollout(policy, env, plan)
+        rows[policy.name] = summarise(policy.kind, episodes)
+    return {"policies": rows, "schedule": [list(p) for p in plan]}, runs
+
+
+def verdict(rows: dict) -> dict:
+    """The goal: the learned policy within 0.02 of the best fixed accuracy with at most half its shakes,
+    and on or above the threshold rule's curve (accuracy at least the curve's, interpolated at its shakes)."""
+    if "learned" not in rows:
+        return {}
+    fixed = [r for r in rows.values() if r["kind"] == "fixed"]
+    best = max(fixed, key=lambda r: (r["accuracy"], -r["mean_shakes"]))
+    learned = rows["learned"]
+    curve = sorted((r["mean_shakes"], r["accuracy"]) for r in rows.values() if r["kind"] == "threshold")
+    xs, ys = zip(*curve, strict=True)
+    on_curve = float(np.interp(learned["mean_shakes"], xs, np.maximum.accumulate(ys)))
+    return {
+        "best_fixed_accuracy": best["accuracy"], "best_fixed_mean_shakes": best["mean_shakes"],
+        "learned_accuracy": learned["accuracy"], "learned_mean_shakes": learned["mean_shakes"],
+        "accuracy_within_0.02": learned["accuracy"] >= best["accuracy"] - 0.02,
+        "at_most_half_the_shakes": learned["mean_shakes"] <= best["mean_shakes"] / 2,
+        "threshold_curve_accuracy_at_learned_shakes": on_curve,
+        "on_or_above_threshold_curve": learned["accuracy"] >= on_curve - 1e-9,
+    }
+
+
+def markdown(result: dict) -> str:
+    lines = ["| policy | kind | accuracy | 95 % CI | weight MAE (g) | mean shakes | mean seconds | mean return |",
+             "|---|---|---|---|---|---|---|---|"]
+    for name, r in result["policies"].items():
+        lo, hi = r["accuracy_ci95"]
+        lines.append(f"| {name} | {r['kind']} | {r['accuracy']:.3f} | {lo:.3f}-{hi:.3f} | {r['weight_mae_g']:.2f} | "
+                     f"{r['mean_shakes']:.2f} | {r['mean_seconds']:.2f} | {r['mean_return']:.3f} |")
+    if result.get("verdict"):
+        lines += ["", "Goal: " + ", ".join(f"{k} = {v:.3f}" if isinstance(v, float) else f"{k} = {v}"
+                                           for k, v in result["verdict"].items())]
+    return "\n".join(lines) + "\n"
+
+
+def plots(result: dict, runs: dict[str, list[Episode]], out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = result["policies"]
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    for kind, style in (("fixed", "o"), ("threshold", "-s")):
+        pts = sorted((r["mean_shakes"], r["accuracy"]) for r in rows.values() if r["kind"] == kind)
+        ax.plot(*zip(*pts, strict=True), style, label=f"{kind} ({'n = 1..8' if kind == 'fixed' else 'tau swept'})")
+    for kind, marker in (("vote", "^"), ("random", "x"), ("learned", "*")):
+        for name, r in rows.items():
+            if r["kind"] == kind:
+                ax.plot(r["mean_shakes"], r["accuracy"], marker, markersize=16 if kind == "learned" else 9,
+                        label=name)
+    ax.set_xlabel("mean shakes per episode")
+    ax.set_ylabel("material accuracy")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "tradeoff.png", dpi=90)
+    plt.close(fig)
+
+    shown = [n for n in ("fixed-1", "fixed-8", "threshold-0.95", "vote-3", "learned") if n in rows]
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    width = 0.8 / len(shown)
+    for k, name in enumerate(shown):
+        acc = rows[name]["per_material_accuracy"]
+        ax.bar(np.arange(len(MATERIALS)) + k * width, [acc.get(m, np.nan) for m in MATERIALS], width, label=name)
+    ax.set_xticks(np.arange(len(MATERIALS)) + 0.4 - width / 2, MATERIALS, rotation=30)
+    ax.set_ylabel("accuracy")
+    ax.legend(fontsize=7, ncol=len(shown))
+    fig.tight_layout()
+    fig.savefig(out / "per_material.png", dpi=90)
+    plt.close(fig)
+
+    if "learned" in runs:
+        counts = {m: Counter() for m in MATERIALS}
+        for e in runs["learned"]:
+            for angle, freq, _ in e.commands:
+                counts[e.material][(angle, freq)] += 1
+        moves = sorted({k for c in counts.values() for k in c})
+        if moves:
+            grid = np.array([[counts[m][mv] for mv in moves] for m in MATERIALS], dtype=float)
+            grid /= np.maximum(grid.sum(axis=1, keepdims=True), 1)
+            fig, ax = plt.subplots(figsize=(1.2 + 0.7 * len(moves), 4))
+            ax.imshow(grid, cmap="viridis", vmin=0, vmax=1, aspect="auto")
+            ax.set_xticks(range(len(moves)), [f"{a:g} deg\n{f:g} Hz" for a, f in moves], fontsize=7)
+            ax.set_yticks(range(len(MATERIALS)), MATERIALS, fontsize=8)
+            ax.set_title("learned policy: share of shakes per movement", fontsize=9)
+            fig.tight_layout()
+            fig.savefig(out / "learned_actions.png", dpi=90)
+            plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> dict:
+    import gymnasium as gym
+    import torch
+
+    import nico_shake_env  # noqa: F401  (registers NicoShake-v0)
+
+    parser = argparse.ArgumentParser(prog="evaluate.py", description=__doc__.splitlines()[0])
+    parser.add_argument("--model", type=Path, default=None, help="a train_agent.py model.zip (optional)")
+    parser.add_argument("--out", type=Path, default=Path("runs/benchmark"))
+    parser.add_argument("--dataset", type=Path, default=None, help="replay dataset (default: recorded on first use)")
+    parser.add_argument("--episodes-per-capsule", type=int, default=10)
+    parser.add_argument("--capsules", default=None, help="comma-separated ids (default: all the dataset holds)")
+    parser.add_argument("--noise-gains", default="0", help="comma-separated external noise gains, e.g. 0,0.05,0.1")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(argv)
+    torch.set_num_threads(1)
+    data = args.dataset or ensure_dataset(BENCHMARK_DATA, BENCHMARK_DATA_SEED, handovers=2)
+    results = {}
+    for gain in (float(g) for g in args.noise_gains.split(",")):
+        env = gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=str(data), noise_gain=gain,
+                       capsules=args.capsules.split(",") if args.capsules else None)
+        plan = schedule(env.unwrapped.capsule_ids, args.episodes_per_capsule, seed=args.seed)
+        result, runs = run_benchmark(env, plan, model=args.model)
+        env.close()
+        result["noise_gain"] = gain
+        result["verdict"] = verdict(result["policies"])
+        out = args.out if gain == 0 else args.out / f"g{gain:g}"
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "benchmark.json").write_text(json.dumps(result, indent=2) + "\n")
+        (out / "benchmark.md").write_text(markdown(result))
+        plots(result, runs, out)
+        print(f"noise gain {gain:g}:\n{markdown(result)}")
+        results[gain] = result
+    return results

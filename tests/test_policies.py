@@ -1,0 +1,94 @@
+"""Policies, the benchmark and the training job, on a small replay dataset."""
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import nico_shake_env  # noqa: F401
+from nico_shake_env.record import record
+from policies import (
+    FixedPolicy,
+    LearnedPolicy,
+    RandomPolicy,
+    ThresholdPolicy,
+    VotePolicy,
+    rollout,
+    schedule,
+)
+from policies.benchmark import main as evaluate_main
+from policies.training import main as train_main
+
+CAPS = ("coins-2", "sand-2")  # an easy two-capsule setting
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("grid")
+    record(out, protocol="grid", capsules=list(CAPS), shakes=18, handovers=2, seed=9, progress=False)
+    return out
+
+
+def _env(dataset, **kw):
+    return gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=str(dataset), capsules=CAPS, **kw)
+
+
+def test_each_policy_runs_and_keeps_its_rule(dataset):
+    env = _env(dataset)
+    plan = schedule(CAPS, 3)
+    assert plan == [("coins-2", 0), ("sand-2", 1), ("coins-2", 1000), ("sand-2", 1001), ("coins-2", 2000),
+                    ("sand-2", 2001)]
+    assert all(e.shakes == 3 for e in rollout(FixedPolicy(env, 3), env, plan))
+    eager = rollout(ThresholdPolicy(env, 0.5), env, plan)
+    careful = rollout(ThresholdPolicy(env, 0.9999), env, plan)
+    assert sum(e.shakes for e in careful) > sum(e.shakes for e in eager)
+    votes = rollout(VotePolicy(env), env, plan)
+    assert all(e.shakes >= 3 for e in votes)
+    randoms = rollout(RandomPolicy(env, seed=1), env, plan)
+    assert len({e.shakes for e in randoms}) > 1
+    assert [e.capsule for e in randoms] == [c for c, _ in plan]
+
+
+def test_threshold_commits_as_soon_as_sure(dataset):
+    env = _env(dataset)
+    plan = schedule(CAPS, 2)
+    sure = rollout(ThresholdPolicy(env, 0.0), env, plan)
+    assert all(e.shakes == 1 for e in sure)  # any belief after one shake passes tau = 0
+
+
+def test_benchmark_writes_the_fields_and_uses_one_schedule(dataset, tmp_path):
+    result = evaluate_main(["--dataset", str(dataset), "--out", str(tmp_path), "--episodes-per-capsule", "2"])[0.0]
+    saved = json.loads((tmp_path / "benchmark.json").read_text())
+    assert saved["schedule"] == [list(p) for p in schedule(CAPS, 2)] == result["schedule"]
+    for name, row in saved["policies"].items():
+        assert {"kind", "accuracy", "accuracy_ci95", "weight_mae_g", "mean_shakes", "mean_seconds", "mean_return",
+                "episodes"} <= row.keys(), name
+        assert row["kind"] in ("fixed", "threshold", "vote", "random", "learned") and row["episodes"] == 4
+        lo, hi = row["accuracy_ci95"]
+        assert 0 <= lo <= row["accuracy"] <= hi <= 1
+    assert {f"fixed-{n}" for n in range(1, 9)} <= saved["policies"].keys()
+    assert (tmp_path / "benchmark.md").read_text().startswith("| policy |")
+    assert (tmp_path / "tradeoff.png").stat().st_size > 0 and (tmp_path / "per_material.png").is_file()
+
+
+def test_tiny_ppo_beats_random_and_is_benchmarked(dataset, tmp_path):
+    model = train_main(["--dataset", str(dataset), "--timesteps", "3000", "--n-envs", "2", "--out", str(tmp_path),
+                        "--eval-freq", "1500", "--no-progress", "--env-kwargs", f"capsules={list(CAPS)!r}"])
+    config = json.loads((tmp_path / "config.json").read_text())
+    assert config["algo"] == "ppo" and config["timesteps"] == 3000 and config["env_kwargs"]["capsules"] == list(CAPS)
+    assert (tmp_path / "learning_curve.png").is_file() and list((tmp_path / "tb").iterdir())
+    env = _env(dataset)
+    plan = schedule(CAPS, 10, seed=500)
+    learned = np.mean([e.ret for e in rollout(LearnedPolicy(model), env, plan)])
+    randoms = np.mean([e.ret for e in rollout(RandomPolicy(env, seed=0), env, plan)])
+    assert learned > randoms
+    result = evaluate_main(["--dataset", str(dataset), "--model", str(model), "--out", str(tmp_path / "bench"),
+                            "--episodes-per-capsule", "2"])[0.0]
+    assert result["policies"]["learned"]["kind"] == "learned" and "on_or_above_threshold_curve" in result["verdict"]
+    assert (tmp_path / "bench" / "learned_actions.png").is_file()
+
+
+def test_missing_model_says_how_to_train(tmp_path):
+    with pytest.raises(FileNotFoundError, match="train_agent.py"):
+        LearnedPolicy(tmp_path / "nope.zip")
