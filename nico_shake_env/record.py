@@ -73,20 +73,22 @@ def loudest_window(audio: np.ndarray, n: int) -> np.ndarray:
 _BACKEND = None  # one backend per worker process, reused across episodes
 
 
-def _make_backend(name: str):
+def _make_backend(name: str, options: dict):
     if name == "sim":
         from .backends import SimBackend
 
-        return SimBackend()
-    raise NotImplementedError(f"backend {name!r} is not available in this version; valid: 'sim'")
+        return SimBackend(**options)
+    from .backends.nico import NicoBackend
+
+    return NicoBackend(**options)
 
 
-def _run_episode(job: tuple[str, Episode, int, str, float | None]) -> list[tuple[int, np.ndarray]]:
-    """Simulate one episode: [(shake_index, audio (samples, 2))], clips trimmed to ``clip_s`` if given."""
+def _run_episode(job: tuple[str, dict, Episode, int, float | None]) -> list[tuple[int, np.ndarray]]:
+    """Shake one episode: [(shake_index, audio (samples, 2))], clips trimmed to ``clip_s`` if given."""
     global _BACKEND
-    backend_name, episode, seed, _, clip_s = job
+    backend_name, options, episode, seed, clip_s = job
     if _BACKEND is None:
-        _BACKEND = _make_backend(backend_name)
+        _BACKEND = _make_backend(backend_name, options)
     capsule_index = next(i for i, c in enumerate(CAPSULES) if c.id == episode.capsule_id)
     _BACKEND.load(episode.capsule_id, rng=np.random.default_rng([seed, capsule_index, episode.handover]))
     clips = []
@@ -109,14 +111,23 @@ def record(
     seed: int = 0,
     workers: int = 1,
     progress: bool = True,
+    backend_options: dict | None = None,
 ) -> Path:
-    """Record (or resume recording) a dataset into ``out``; returns ``out``."""
+    """Record (or resume recording) a dataset into ``out``; returns ``out``.
+
+    ``backend_options`` go to the backend's constructor (e.g. ``dummy_io=True, audio_file=...`` for the
+    robot's dry run). The robot records in this process, with one worker, hand-over by hand-over.
+    """
+    global _BACKEND
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
+    if backend == "nico" and workers > 1:
+        raise ValueError("the robot records with one worker (there is one arm)")
+    options = dict(backend_options or {})
     capsule_ids = [get_capsule(c).id for c in (capsules or [c.id for c in CAPSULES])]
     episodes = plan_episodes(protocol, capsule_ids, shakes=shakes, handovers=handovers)
     clip_s = PAPER_CLIP_S if protocol == "paper" else None
-    settings = _make_backend(backend)
+    _BACKEND = settings = _make_backend(backend, options)  # this process's backend; workers make their own
     writer = DatasetWriter(out, {
         "backend": backend,
         "backend_settings": settings.settings,
@@ -131,7 +142,7 @@ def record(
         "physics": "every clip has its own physics (no event list is re-rendered)",
     })
     todo = [e for e in episodes if any(e.clip_id(i) not in writer.done for i in range(len(e.commands)))]
-    jobs = [(backend, e, seed, protocol, clip_s) for e in todo]
+    jobs = [(backend, options, e, seed, clip_s) for e in todo]
     bar = tqdm(total=sum(len(e.commands) for e in todo), desc="recording", unit="clip", disable=not progress)
     for episode, clips in zip(todo, _map(jobs, workers), strict=True):
         capsule = get_capsule(episode.capsule_id)
@@ -145,6 +156,8 @@ def record(
                            backend=backend, group=f"{capsule.id}/h{episode.handover}")
             bar.update()
     bar.close()
+    _BACKEND.close()
+    _BACKEND = None
     return Path(out)
 
 
@@ -168,10 +181,18 @@ def main(argv: list[str] | None = None) -> Path:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--dummy-io", action="store_true", help="nico: the dry run, pypot's dummy controller")
+    parser.add_argument("--audio-file", type=Path, default=None, help="nico: ears fed from this file (dry run)")
     args = parser.parse_args(argv)
+    options = {}
+    if args.backend == "nico":
+        options = {"dummy_io": args.dummy_io, "audio_file": args.audio_file}
+    elif args.dummy_io or args.audio_file:
+        parser.error("--dummy-io and --audio-file are for --backend nico")
     out = record(args.out, backend=args.backend, protocol=args.protocol,
                  capsules=args.capsules.split(",") if args.capsules else None, shakes=args.shakes,
-                 handovers=args.handovers, seed=args.seed, workers=args.workers, progress=not args.no_progress)
+                 handovers=args.handovers, seed=args.seed, workers=args.workers, progress=not args.no_progress,
+                 backend_options=options)
     print(f"dataset in {out}")
     return out
 

@@ -371,3 +371,18 @@ def test_real_nico_shakes_and_records_both_ears():
         assert rec.joints["l_elbow_y"].max() - rec.joints["l_elbow_y"].min() > 20
     assert b.closed_at is not None
 
+
+
+def test_the_recorder_records_a_dry_run_session_into_a_dataset(known_wav, tmp_path):
+    from nico_shake_env.dataset import open_dataset
+    from nico_shake_env.record import record
+
+    options = {"dummy_io": True, "audio_file": known_wav[0], "operator": lambda message: None, "time_scale": FAST}
+    record(tmp_path, backend="nico", capsules=["rice-1"], shakes=2, handovers=1, progress=False,
+           backend_options=options)
+    ds = open_dataset(tmp_path)
+    assert [r.clip_id for r in ds.rows] == ["rice-1_h0_s00", "rice-1_h0_s01"]
+    assert ds.info["backend"] == "nico" and ds.info["backend_settings"]["dummy_io"] is True
+    assert ds.audio(1).shape == (30000, 2)
+    with pytest.raises(ValueError, match="one worker"):
+        record(tmp_path / "x", backend="nico", workers=2, backend_options=options)
