@@ -43,16 +43,26 @@ def split_sizes(n: int) -> tuple[int, int]:
     return n - test, test
 
 
-def make_split(data: LoadedData, mode: str, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Indices (train, val, test). ``mode``: "random" clips, or "handover" (whole groups, one per capsule)."""
+def make_split(data: LoadedData, mode: str, rng: np.random.Generator, fold: int = 0
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Indices (train, val, test). ``mode``: "random" clips, "handover" (whole groups, one per capsule), or
+    "recording" (leave one group out: fold ``fold`` tests group ``fold``, one random other group validates)."""
     n = len(data.clips)
+    if mode == "recording":
+        names = sorted({c.group for c in data.clips})
+        test_group = names[fold % len(names)]
+        others = [g for g in names if g != test_group]
+        val_group = others[int(rng.integers(len(others)))]
+        of = np.array([c.group for c in data.clips])
+        return (np.flatnonzero((of != test_group) & (of != val_group)), np.flatnonzero(of == val_group),
+                np.flatnonzero(of == test_group))
     n_train, n_test = split_sizes(n)
     if mode == "random":
         perm = rng.permutation(n)
         test, rest = perm[:n_test], perm[n_test: n_test + n_train]
         return rest[n_test:], rest[:n_test], test
     if mode != "handover":
-        raise ValueError(f"split must be 'random' or 'handover', got {mode!r}")
+        raise ValueError(f"split must be 'random', 'handover' or 'recording', got {mode!r}")
     groups: dict[str, list[int]] = {}
     for i, c in enumerate(data.clips):
         groups.setdefault(c.group, []).append(i)
@@ -224,7 +234,8 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--data", type=Path, required=True, help="dataset folder (nico_shake_env.dataset)")
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--splits", type=int, default=15)
-    ap.add_argument("--split", choices=("random", "handover"), default="random")
+    ap.add_argument("--split", choices=("random", "handover", "recording"), default="random",
+                    help="recording: leave one recording (group) out, one split per group, --splits ignored")
     ap.add_argument("--noise-sweep", action="store_true")
     ap.add_argument("--tpe", type=int, default=0, metavar="N", help="TPE trials (resumable; 0: no search)")
     ap.add_argument("--tpe-task", choices=("material", "weight"), default="material")
@@ -257,9 +268,11 @@ def main(argv: list[str] | None = None) -> dict:
     per_mat_mae: dict[str, list[float]] = {m: [] for m in labels}
     noise = {g: {"accuracy": [], "mae_g": []} for g in NOISE_GAINS}
     sizes = None
+    if args.split == "recording":
+        args.splits = len({c.group for c in clips})
     for s in range(args.splits):
         t0 = time.perf_counter()
-        tr, va, te = make_split(data, args.split, rng)
+        tr, va, te = make_split(data, args.split, rng, fold=s)
         sizes = {"train": len(tr), "val": len(va), "test": len(te)}
         if len(va) == 0:
             va = tr

@@ -215,3 +215,22 @@ def test_paper_command_on_tiny_dataset(sim_clips, tmp_path):
     for name in ("table1_confusion.md", "table1_confusion.csv", "table2_weight.md", "table2_weight.csv",
                  "confusion.png"):
         assert (out / name).is_file(), name
+
+
+def test_leave_one_recording_out_keeps_every_recording_whole():
+    from classifiers.data import LoadedData
+    from classifiers.paper import make_split
+    from classifiers.train import Clip
+
+    groups = [f"rec{g}" for g in range(5) for _ in range(3)]
+    clips = [Clip(np.zeros((10, 2), np.float32), i % 2, float("nan"), g) for i, g in enumerate(groups)]
+    data = LoadedData(clips, ("a", "b"), ["x"] * len(clips), "", {}, 48000)
+    rng = np.random.default_rng(0)
+    tested = []
+    for fold in range(5):
+        tr, va, te = make_split(data, "recording", rng, fold=fold)
+        sides = [{groups[i] for i in part} for part in (tr, va, te)]
+        assert len(sides[2]) == 1 and len(sides[1]) == 1 and not (sides[0] & (sides[1] | sides[2]))
+        assert len(tr) + len(va) + len(te) == len(clips)
+        tested += sides[2]
+    assert sorted(tested) == [f"rec{g}" for g in range(5)]  # each recording tested exactly once
