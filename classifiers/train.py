@@ -137,6 +137,15 @@ def _sequence_loss(model: StreamingNet, clips, feats, seqs, weight_loss_scale: f
     return loss, {"ce": float(ce.detach()), "nll": float(nll.detach())}
 
 
+def _optimise(opt: torch.optim.Optimizer, model: nn.Module, loss: torch.Tensor) -> float:
+    """One gradient step on ``loss`` (gradients clipped to norm 5); returns the loss."""
+    opt.zero_grad()
+    loss.backward()
+    nn.utils.clip_grad_norm_(model.parameters(), 5.0)
+    opt.step()
+    return loss.item()
+
+
 def train_streaming(
     train: Sequence,
     val: Sequence,
@@ -189,11 +198,7 @@ def train_streaming(
         for _ in range(steps):
             seqs = _draw_sequences(groups_tr, batch_size, max_shakes, rng)
             loss, _ = _sequence_loss(model, train, feats_tr, seqs, weight_loss_scale)
-            opt.zero_grad()
-            loss.backward()
-            nn.utils.clip_grad_norm_(model.parameters(), 5.0)
-            opt.step()
-            losses.append(loss.item())
+            losses.append(_optimise(opt, model, loss))
         model.eval()
         with torch.no_grad():
             val_loss, parts = _sequence_loss(model, val, feats_va, val_seqs, weight_loss_scale)
@@ -328,12 +333,7 @@ def train_paper(
         for i in range(0, len(order), batch_size):
             idx = order[i: i + batch_size]
             x, lengths = _stack(train_feats, idx)
-            loss = _paper_loss(model, x, lengths, ytr[idx])
-            opt.zero_grad()
-            loss.backward()
-            nn.utils.clip_grad_norm_(model.parameters(), 5.0)
-            opt.step()
-            losses.append(loss.item())
+            losses.append(_optimise(opt, model, _paper_loss(model, x, lengths, ytr[idx])))
         model.eval()
         with torch.no_grad():
             x, lengths = _stack(val_feats, range(len(val_feats)))

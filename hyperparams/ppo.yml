@@ -4,7 +4,7 @@
 # without it, drop env_kwargs to train on the simulator itself (about 10 steps/s instead of thousands).
 NicoShake-v0:
   n_envs: 4
-  n_timesteps: !!float 2e5
+  n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
   n_steps: 256
   batch_size: 256

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -15,66 +15,59 @@ __all__ = ["PAPER_COMMAND", "FixedPolicy", "RandomPolicy", "ThresholdPolicy", "V
 PAPER_COMMAND = ShakeCommand(0.0, 1.0, 1)  # the paper's movement: wrist at 0 degrees, about 1 Hz
 
 
-@dataclass
-class FixedPolicy:
-    """Shake ``n`` times with one command, then commit (n = 1 is the paper's single-clip protocol)."""
+class _OneCommand:
+    """A policy that shakes with one command until its rule says commit."""
 
-    env: object
-    n: int
-    command: ShakeCommand = PAPER_COMMAND
-    kind: str = "fixed"
-
-    def __post_init__(self) -> None:
-        self.name = f"fixed-{self.n}"
-        self._action = action_of(self.env, self.command)
+    def __init__(self, env, command: ShakeCommand) -> None:
+        self.env, self.command = env, command
+        self._action = action_of(env, command)
 
     def reset(self) -> None:
         pass
+
+
+class FixedPolicy(_OneCommand):
+    """Shake ``n`` times with one command, then commit (n = 1 is the paper's single-clip protocol)."""
+
+    kind = "fixed"
+
+    def __init__(self, env, n: int, command: ShakeCommand = PAPER_COMMAND) -> None:
+        super().__init__(env, command)
+        self.n, self.name = n, f"fixed-{n}"
 
     def act(self, obs: np.ndarray, info: dict) -> int:
         return COMMIT if info["shakes"] >= self.n else self._action
 
 
-@dataclass
-class ThresholdPolicy:
+class ThresholdPolicy(_OneCommand):
     """Shake until the top material probability reaches ``tau``, then commit (Lepora et al. 2013)."""
 
-    env: object
-    tau: float
-    command: ShakeCommand = PAPER_COMMAND
-    kind: str = "threshold"
+    kind = "threshold"
 
-    def __post_init__(self) -> None:
-        self.name = f"threshold-{self.tau:g}"
-        self._action = action_of(self.env, self.command)
-
-    def reset(self) -> None:
-        pass
+    def __init__(self, env, tau: float, command: ShakeCommand = PAPER_COMMAND) -> None:
+        super().__init__(env, command)
+        self.tau, self.name = tau, f"threshold-{tau:g}"
 
     def act(self, obs: np.ndarray, info: dict) -> int:
         return COMMIT if info["shakes"] > 0 and float(np.max(info["probs"])) >= self.tau else self._action
 
 
-@dataclass
-class VotePolicy:
+class VotePolicy(_OneCommand):
     """NICO's demo rule: three shakes, answer if the last ``votes`` predictions agree, else shake again.
 
     The demo classified every clip on its own; here a vote is the streaming belief's top material after
     each shake, so later votes also carry the earlier shakes' evidence.
     """
 
-    env: object
-    votes: int = 3
-    command: ShakeCommand = PAPER_COMMAND
-    kind: str = "vote"
-    _history: list = field(default_factory=list)
+    kind = "vote"
 
-    def __post_init__(self) -> None:
-        self.name = f"vote-{self.votes}"
-        self._action = action_of(self.env, self.command)
+    def __init__(self, env, votes: int = 3, command: ShakeCommand = PAPER_COMMAND) -> None:
+        super().__init__(env, command)
+        self.votes, self.name = votes, f"vote-{votes}"
+        self.reset()
 
     def reset(self) -> None:
-        self._history = []
+        self._history: list[str] = []
 
     def act(self, obs: np.ndarray, info: dict) -> int:
         if info["shakes"] > len(self._history):

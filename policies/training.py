@@ -26,6 +26,9 @@ SENSING_DATA_SEED = 1  # data/sensing-train, see classifiers/train_default.py
 AGENT_DATA_SEED = 2
 BENCHMARK_DATA_SEED = 3
 AGENT_DATA = REPO / "data" / "agent-train"
+# 3 hand-overs (1620 clips) let PPO memorise the training clips' beliefs: 0.95 accuracy on them, 0.90 on the
+# benchmark's. 5 hand-overs (2700 clips) close the gap (measured: 0.937 on the benchmark at 1.53 shakes).
+AGENT_HANDOVERS = 5
 HYPERPARAMS = REPO / "hyperparams"
 
 __all__ = ["AGENT_DATA", "ensure_dataset", "main", "train"]
@@ -144,7 +147,7 @@ def train(
         data = Path(dataset or kwargs.get("dataset") or AGENT_DATA)
         data = data if data.is_absolute() else REPO / data
         if dataset is None:  # the default data: recorded on first use, resumed if interrupted
-            ensure_dataset(data, AGENT_DATA_SEED, handovers=3)
+            ensure_dataset(data, AGENT_DATA_SEED, handovers=AGENT_HANDOVERS)
         kwargs["dataset"] = str(data)
     else:
         kwargs.pop("dataset", None)
