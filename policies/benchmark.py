@@ -159,7 +159,7 @@ def plots(result: dict, runs: dict[str, list[Episode]], out: Path) -> None:
         if moves:
             grid = np.array([[counts[m][mv] for mv in moves] for m in MATERIALS], dtype=float)
             grid /= np.maximum(grid.sum(axis=1, keepdims=True), 1)
-            fig, ax = plt.subplots(figsize=(1.2 + 0.7 * len(moves), 4))
+            fig, ax = plt.subplots(figsize=(max(4.5, 1.2 + 0.7 * len(moves)), 4))
             ax.imshow(grid, cmap="viridis", vmin=0, vmax=1, aspect="auto")
             ax.set_xticks(range(len(moves)), [f"{a:g} deg\n{f:g} Hz" for a, f in moves], fontsize=7)
             ax.set_yticks(range(len(MATERIALS)), MATERIALS, fontsize=8)
