@@ -64,7 +64,8 @@ def _algo_kwargs(algo: str, params: dict) -> dict:
     accepted = set(cls.__init__.__code__.co_varnames)
     kwargs = {k: _schedule(v) for k, v in params.items() if k in accepted and k not in ("policy", "env", "seed")}
     if isinstance(kwargs.get("policy_kwargs"), str):
-        kwargs["policy_kwargs"] = eval(kwargs["policy_kwargs"], {"dict": dict})  # rl-zoo3's format
+        # rl-zoo3 writes policy_kwargs as a Python expression; evaluate it with dict() and nothing else
+        kwargs["policy_kwargs"] = eval(kwargs["policy_kwargs"], {"__builtins__": {}, "dict": dict})
     return kwargs
 
 
