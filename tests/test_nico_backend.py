@@ -177,15 +177,15 @@ def test_an_audio_overflow_stops_the_motion_and_raises(backend, monkeypatch):
     from nico_shake_env.robot import ears
 
     backend.load("rice-1")
-    real_init = ears.Recorder.__init__
 
-    def overflowing(self, *a, **kw):  # the real stream, whose reads report PortAudio's overflow flag set
-        real_init(self, *a, **kw)
-        read = self.stream.read
-        self.stream.read = lambda n: (read(n)[0], True)
+    class OverflowingStream(ears.import_sounddevice().InputStream):
+        """The real PortAudio stream, whose reads report PortAudio's overflow flag set."""
 
-    with monkeypatch.context() as m:
-        m.setattr(ears.Recorder, "__init__", overflowing)
+        def read(self, frames):
+            return super().read(frames)[0], True
+
+    with monkeypatch.context() as m:  # patched before the reader thread starts: its first read overflows
+        m.setattr(backend._ears.sd, "InputStream", OverflowingStream)
         with pytest.raises(AudioOverflowError, match="overflowed"):
             backend.shake(ShakeCommand(0, 0.5, 4))  # 8 s of shaking, stopped at once
     for m_ in backend._robot.motors:
