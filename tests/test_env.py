@@ -216,3 +216,37 @@ def test_cached_replay_belief_equals_hearing_the_clips(dataset):
     offline = env.sensing.predict_offline(heard)
     assert np.allclose(env._belief.probs, offline.probs, atol=1e-5)
     assert env._belief.weight_g == pytest.approx(offline.weight_g, abs=1e-3)
+
+
+def test_noise_gain_range_draws_one_gain_per_episode_from_the_env_rng(dataset):
+    env = _make("replay", dataset, noise_gain=(0.0, 0.15))
+    gains = []
+    for seed in (0, 1, 2, 3):
+        _, info = env.reset(seed=seed)
+        assert env.unwrapped.backend.noise.gain == info["noise_gain"]
+        gains.append(info["noise_gain"])
+        _, _, _, _, info = env.step(1)
+        assert info["noise_gain"] == gains[-1] and env.unwrapped.last_recording().clip_ids is None  # mixed
+    assert all(0.0 <= g <= 0.15 for g in gains) and len(set(gains)) == 4
+    assert [env.reset(seed=s)[1]["noise_gain"] for s in (0, 1, 2, 3)] == gains  # seeded: the same again
+    _, info = _make("replay", dataset, noise_gain=0.1).reset(seed=0)
+    assert info["noise_gain"] == 0.1
+    for bad in ((0.2, 0.1), (0.0, 1.5), (0.1, 0.2, 0.3), "loud"):
+        with pytest.raises(ValueError, match="noise_gain"):
+            _make("replay", dataset, noise_gain=bad)
+
+
+def test_noise_gain_reaches_a_backend_object_or_is_refused(dataset):
+    from nico_shake_env.backends import ReplayBackend
+
+    backend = ReplayBackend(dataset)
+    gym.make("nico_shake_env:NicoShake-v0", backend=backend, noise_gain=0.05)
+    assert backend.noise.gain == 0.05
+
+    class Silent:  # a backend without external noise
+        name = "silent"
+
+    with pytest.raises(ValueError, match="noise_gain=0.1 needs a backend with a .noise"):
+        gym.make("nico_shake_env:NicoShake-v0", backend=Silent(), noise_gain=0.1)
+    with pytest.raises(ValueError, match="noise_dir"):
+        gym.make("nico_shake_env:NicoShake-v0", backend=backend, noise_dir="elsewhere")

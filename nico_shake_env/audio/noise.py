@@ -426,6 +426,38 @@ class NoiseBank:
         return np.take(clip, np.arange(start, start + n_samples), axis=0, mode="wrap")
 
 
+class ExternalNoise:
+    """External noise mixed into what the ears hear at gain g (the paper's Fig. 4), as every backend does.
+
+    ``gain`` may be changed between episodes (the env's per-episode noise); the clips of ``folder`` (default:
+    the shipped ``recordings/noise``) are loaded the first time the gain is above 0.
+    """
+
+    def __init__(self, gain: float = 0.0, folder: str | Path | None = None) -> None:
+        self.folder = folder
+        self._bank: NoiseBank | None = None
+        self.gain = gain
+
+    @property
+    def gain(self) -> float:
+        return self._gain
+
+    @gain.setter
+    def gain(self, value: float) -> None:
+        value = float(value)
+        if not 0.0 <= value <= 1.0:
+            raise ValueError(f"noise_gain must be in [0, 1], got {value!r}")
+        if value > 0 and self._bank is None:
+            self._bank = NoiseBank(self.folder) if self.folder else NoiseBank.default()
+        self._gain = value
+
+    def mix(self, audio: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """``audio`` (n, 2) with a random noise clip mixed in at the gain; unchanged (no draw) at gain 0."""
+        if self._gain == 0.0:
+            return audio
+        return mix_external(audio, self._bank.sample(len(audio), rng), self._gain)
+
+
 def _load_clip(path: Path) -> np.ndarray:
     """Read one clip as (n, 2) float32 at 48 kHz; errors name the file."""
     try:

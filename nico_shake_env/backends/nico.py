@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..audio.noise import NoiseBank, mix_external
+from ..audio.noise import ExternalNoise
 from ..capsules import Capsule
 from ..commands import ShakeCommand
 from ..physics.trajectory import DUTY, WRIST_SPEED_RAD_S
@@ -97,14 +97,11 @@ class NicoBackend:
         noise_dir: str | Path | None = None,
         seed: int | None = None,
     ) -> None:
-        if not 0.0 <= noise_gain <= 1.0:
-            raise ValueError(f"noise_gain must be in [0, 1], got {noise_gain!r}")
         if time_scale != 1.0 and not dummy_io:
             raise ValueError("time_scale is for the dry run (dummy_io=True) only: the real arm moves in real time")
         self.config = RobotConfig.load(config)
         self.dummy_io = bool(dummy_io)
-        self.noise_gain = float(noise_gain)
-        self._noise = (NoiseBank(noise_dir) if noise_dir else NoiseBank.default()) if noise_gain > 0 else None
+        self.noise = ExternalNoise(noise_gain, noise_dir)
         self._rng = np.random.default_rng(seed)
         self._operator = operator or console_operator(operator_timeout_s)
         self._robot = self._owner = self.arm = self._ears = self._file = None
@@ -135,7 +132,7 @@ class NicoBackend:
     @property
     def settings(self) -> dict:
         """What a dataset recorded from this backend must say about it."""
-        return {"noise_gain": self.noise_gain, "robot_config": self.config.source, "dummy_io": self.dummy_io,
+        return {"noise_gain": self.noise.gain, "robot_config": self.config.source, "dummy_io": self.dummy_io,
                 "audio_file": self._file is not None}
 
     def load(self, capsule_or_id: Capsule | str, rng: np.random.Generator | None = None) -> None:
@@ -190,8 +187,7 @@ class NicoBackend:
         except BaseException:
             arm.stop()
             raise
-        if self._noise is not None:
-            audio = mix_external(audio, self._noise.sample(n, self._rng), self.noise_gain)
+        audio = self.noise.mix(audio, self._rng)
         bounds = [min(int(round(i * sr / command.frequency_hz)), n) for i in range(command.count + 1)]
         bounds[-1] = n
         return Recording(

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..audio.noise import NoiseBank, mix_external
+from ..audio.noise import ExternalNoise
 from ..capsules import Capsule
 from ..commands import ShakeCommand
 from ..dataset import open_dataset
@@ -54,12 +54,9 @@ class ReplayBackend:
         max_angle_deg: float = 22.5,
         max_frequency_ratio: float = 1.5,
     ) -> None:
-        if not 0.0 <= noise_gain <= 1.0:
-            raise ValueError(f"noise_gain must be in [0, 1], got {noise_gain!r}")
+        self.noise = ExternalNoise(noise_gain, noise_dir)
         self.dataset = open_dataset(dataset_dir)
         self.sample_rate = int(self.dataset.sample_rate or self.dataset.rows[0].sample_rate)
-        self.noise_gain = float(noise_gain)
-        self._noise = (NoiseBank(noise_dir) if noise_dir else NoiseBank.default()) if noise_gain > 0 else None
         self._rng = np.random.default_rng(seed)
         self._max_angle = max_angle_deg
         self._max_ratio = max_frequency_ratio
@@ -124,8 +121,7 @@ class ReplayBackend:
             chosen.append(pool.pop(int(self._rng.integers(len(pool)))))
             parts.append(clips[chosen[-1]])
         audio = np.concatenate(parts) if len(parts) > 1 else parts[0].copy()
-        if self._noise is not None:
-            audio = mix_external(audio, self._noise.sample(len(audio), self._rng), self.noise_gain)
+        audio = self.noise.mix(audio, self._rng)
         bounds = np.cumsum([0] + [len(p) for p in parts])
         return Recording(
             audio=np.ascontiguousarray(audio, dtype=np.float32),
@@ -133,7 +129,7 @@ class ReplayBackend:
             segments=tuple((int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True)),
             command=command,
             capsule_id=self._capsule,
-            clip_ids=None if self._noise is not None else tuple(self.dataset.rows[i].clip_id for i in chosen),
+            clip_ids=None if self.noise.gain > 0 else tuple(self.dataset.rows[i].clip_id for i in chosen),
         )
 
     def close(self) -> None:

@@ -16,7 +16,7 @@ import numpy as np
 from ..audio.binaural import spatialize
 from ..audio.granular import render_granular
 from ..audio.modal import GrainVoice, grain_impacts, render_modes
-from ..audio.noise import NoiseBank, ego_noise, mix_external, office_background
+from ..audio.noise import ExternalNoise, ego_noise, office_background
 from ..audio.room import RoomBank, add_room
 from ..capsules import Capsule, get_capsule
 from ..commands import ShakeCommand
@@ -72,11 +72,8 @@ class SimBackend:
         ego_noise: bool = True,
         background: bool = True,
     ) -> None:
-        if not 0.0 <= noise_gain <= 1.0:
-            raise ValueError(f"noise_gain must be in [0, 1], got {noise_gain!r}")
         self._rng = np.random.default_rng(seed)
-        self.noise_gain = float(noise_gain)
-        self._noise = (NoiseBank(noise_dir) if noise_dir else NoiseBank.default()) if noise_gain > 0 else None
+        self.noise = ExternalNoise(noise_gain, noise_dir)
         self._ego = ego_noise
         self._background = background
         self._scenes: dict[str, Scene] = {}
@@ -87,7 +84,7 @@ class SimBackend:
     @property
     def settings(self) -> dict:
         """What a dataset recorded from this backend must say about it."""
-        return {"noise_gain": self.noise_gain, "ego_noise": self._ego, "background": self._background,
+        return {"noise_gain": self.noise.gain, "ego_noise": self._ego, "background": self._background,
                 "sim_version": SIM_VERSION}
 
     @property
@@ -146,8 +143,7 @@ class SimBackend:
             audio += EGO_LEVEL * ego_noise(np.abs(log.elbow_speed[start:]), n, sr, rng)
         if self._background:
             audio += office_background(n, sr, rng, level=BACKGROUND_LEVEL)
-        if self._noise is not None:
-            audio = mix_external(audio, self._noise.sample(n, rng), self.noise_gain)
+        audio = self.noise.mix(audio, rng)
         self._lap("noise", clock)
         steps = plan.shake_starts - start
         bounds = np.minimum(np.round(steps * dt * sr).astype(int), n)

@@ -72,8 +72,9 @@ class NicoShakeEnv(gym.Env, EzPickle):
     ## Starting State
 
     ``reset`` hands a capsule to the robot: ``options["capsule"]`` or one drawn uniformly from ``capsules``
-    with the env's ``np_random``; the sensing core starts from its prior (uniform materials, the training
-    set's mean weight).
+    with the env's ``np_random``; with ``noise_gain=(low, high)`` the episode's noise gain is drawn uniformly
+    from that range with the same generator (``info["noise_gain"]``). The sensing core starts from its prior
+    (uniform materials, the training set's mean weight).
 
     ## Episode End
 
@@ -94,7 +95,8 @@ class NicoShakeEnv(gym.Env, EzPickle):
     | ``cost_per_second`` | 0.05 | reward per second of shaking (the "Learning When to Stop" glance cost) |
     | ``weight_error_weight`` | 0.5 | weight of the relative weight error on commit |
     | ``wrong_penalty`` | 1.0 | reward ``-wrong_penalty`` for a wrong material |
-    | ``noise_gain``, ``noise_dir`` | 0, shipped clips | the paper's external noise at gain g |
+    | ``noise_gain`` | 0 | the paper's external noise at gain g, or ``(low, high)``: g drawn per episode |
+    | ``noise_dir`` | shipped clips | folder of external-noise clips |
     | ``render_mode`` | ``None`` | ``"rgb_array"`` |
 
     ## Version History
@@ -117,7 +119,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
         cost_per_second: float = 0.05,
         weight_error_weight: float = 0.5,
         wrong_penalty: float = 1.0,
-        noise_gain: float = 0.0,
+        noise_gain: float | Sequence[float] = 0.0,
         noise_dir: str | Path | None = None,
         render_mode: str | None = None,
     ) -> None:
@@ -133,7 +135,8 @@ class NicoShakeEnv(gym.Env, EzPickle):
         self.cost_per_second = float(cost_per_second)
         self.weight_error_weight = float(weight_error_weight)
         self.wrong_penalty = float(wrong_penalty)
-        self.backend = _make_backend(backend, dataset, noise_gain, noise_dir)
+        self.noise_range = _noise_range(noise_gain)
+        self.backend = _make_backend(backend, dataset, self.noise_range[1], noise_dir)
         self.sensing = _make_sensing(sensing)
         _check_compatible(self.sensing, self.backend)
         held = getattr(self.backend, "capsule_ids", None)  # a replay dataset holds only some capsules
@@ -172,6 +175,9 @@ class NicoShakeEnv(gym.Env, EzPickle):
             raise ValueError(f"options['capsule'] {capsule_id!r} is not one of this env's capsules: "
                              f"{list(self.capsule_ids)}")
         self._capsule = _known_capsule(capsule_id)
+        low, high = self.noise_range
+        if high > low:
+            self.backend.noise.gain = float(self.np_random.uniform(low, high))
         self.backend.load(capsule_id, rng=self.np_random)
         self._belief = self.sensing.reset()
         self._shakes = 0
@@ -273,6 +279,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
             "weight_std_g": float(b.weight_std_g),
             "shakes": self._shakes,
             "seconds": float(self._seconds),
+            "noise_gain": float(getattr(getattr(self.backend, "noise", None), "gain", 0.0)),
             **terms,
         }
 
@@ -284,8 +291,29 @@ def _known_capsule(capsule_id: str):
         return None  # an imported or robot capsule: its true contents are not known here
 
 
+def _noise_range(noise_gain) -> tuple[float, float]:
+    """``g`` or ``(low, high)`` as ``(low, high)``, each in [0, 1]."""
+    if isinstance(noise_gain, int | float):
+        low = high = float(noise_gain)
+    elif isinstance(noise_gain, Sequence) and len(noise_gain) == 2:
+        low, high = (float(g) for g in noise_gain)
+    else:
+        raise ValueError(f"noise_gain must be a gain or a (low, high) pair, got {noise_gain!r}")
+    if not 0.0 <= low <= high <= 1.0:
+        raise ValueError(f"noise_gain must satisfy 0 <= low <= high <= 1, got {noise_gain!r}")
+    return low, high
+
+
 def _make_backend(backend, dataset, noise_gain, noise_dir):
+    """A backend by name, its external noise at ``noise_gain``; a backend object keeps its own noise clips."""
     if not isinstance(backend, str):
+        if noise_dir is not None:
+            raise ValueError("noise_dir is for backends made by name: give a backend object its own noise_dir")
+        if noise_gain > 0:
+            if not hasattr(backend, "noise"):
+                raise ValueError(f"noise_gain={noise_gain} needs a backend with a .noise (ExternalNoise); "
+                                 f"{type(backend).__name__} has none")
+            backend.noise.gain = noise_gain
         return backend
     if backend == "sim":
         from ..backends import SimBackend
