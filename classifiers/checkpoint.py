@@ -17,6 +17,7 @@ from .networks import build_network, network_kind
 __all__ = [
     "CHECKPOINT_FORMAT",
     "CheckpointMismatchError",
+    "dataset_sim_version",
     "fingerprint",
     "load_checkpoint",
     "load_network",
@@ -42,19 +43,29 @@ def sim_version() -> str:
     return str(getattr(nico_shake_env, "SIM_VERSION", "0"))
 
 
-def fingerprint(data_sha256: str | None = None) -> dict:
+def dataset_sim_version(info: dict) -> str | None:
+    """The simulator version a dataset's ``dataset.json`` says it was recorded with; None for robot or
+    imported audio."""
+    if info.get("backend") != "sim":
+        return None
+    version = info.get("backend_settings", {}).get("sim_version")
+    return None if version is None else str(version)
+
+
+def fingerprint(data_sha256: str | None = None, sim: str | None = None) -> dict:
     """What the weights were trained on: ``{"sim_version", "data_sha256", "feature_code", "id"}``.
 
-    ``data_sha256`` is the dataset manifest's sha256 (None when trained from clips made on the fly); ``id`` is
-    a short hash of the rest, for logs.
+    ``data_sha256`` is the dataset manifest's sha256 (None when trained from clips made on the fly); ``sim``
+    the simulator version of the training audio (None for robot or imported audio); ``id`` is a short hash
+    of the rest, for logs.
     """
-    fp = {"sim_version": sim_version(), "data_sha256": data_sha256, "feature_code": FEATURE_CODE_VERSION}
+    fp = {"sim_version": sim, "data_sha256": data_sha256, "feature_code": FEATURE_CODE_VERSION}
     fp["id"] = hashlib.sha256(repr(sorted(fp.items())).encode()).hexdigest()[:16]
     return fp
 
 
 def save_checkpoint(path: str | Path, model: nn.Module, features: FeatureSettings, labels: tuple[str, ...],
-                    *, data_sha256: str | None = None, metrics: dict | None = None) -> Path:
+                    *, data_sha256: str | None = None, sim: str | None = None, metrics: dict | None = None) -> Path:
     """Write ``model`` with everything needed to rebuild and check it; returns the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -65,7 +76,7 @@ def save_checkpoint(path: str | Path, model: nn.Module, features: FeatureSetting
         "state_dict": {k: v.detach().cpu().clone() for k, v in model.state_dict().items()},
         "features": features.to_dict(),
         "labels": list(labels),
-        "fingerprint": fingerprint(data_sha256),
+        "fingerprint": fingerprint(data_sha256, sim),
         "metrics": _plain(metrics or {}),
     }
     torch.save(payload, path)

@@ -89,7 +89,7 @@ class SensingCore:
     labels : tuple of str
         Must be ``MATERIALS`` (the belief's order).
     fingerprint : dict, optional
-        Carried from the checkpoint.
+        What it was trained on (``data_sha256``, ``sim_version``): carried from the checkpoint, kept by ``save``.
     """
 
     def __init__(self, model: StreamingNet, features: FeatureSettings, labels: tuple[str, ...] = MATERIALS,
@@ -128,9 +128,11 @@ class SensingCore:
                 "(DIR: a dataset folder from the recordings pipeline)")
         return cls.load(DEFAULT_CHECKPOINT)
 
-    def save(self, path: str | Path, *, data_sha256: str | None = None, metrics: dict | None = None) -> Path:
+    def save(self, path: str | Path, *, metrics: dict | None = None) -> Path:
+        """Write the core with its ``fingerprint`` (what it was trained on) kept as it is."""
         return save_checkpoint(path, self.model, self.features, self.labels,
-                               data_sha256=data_sha256 or self.fingerprint.get("data_sha256"), metrics=metrics)
+                               data_sha256=self.fingerprint.get("data_sha256"),
+                               sim=self.fingerprint.get("sim_version"), metrics=metrics)
 
     # ---- beliefs -----------------------------------------------------------------------------------------
     def prior(self) -> Belief:

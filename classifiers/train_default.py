@@ -3,13 +3,15 @@
 ``DIR`` is a dataset folder recorded by the project, best the env's own shakes (whole shakes over the grid
 of angles and frequencies)::
 
-    .venv/bin/python -m nico_shake_env.record --protocol grid --out data/grid --workers 2
-    .venv/bin/python -m classifiers.train_default --data data/grid
+    .venv/bin/python -m nico_shake_env.record --out data/sensing-train --protocol grid --shakes 18 \
+        --handovers 6 --seed 1 --workers 2
+    .venv/bin/python -m classifiers.train_default --data data/sensing-train
 
 One hand-over per capsule (where a capsule has two or more) is held out for validation (early stopping) and
 for the calibration report: accuracy, expected calibration error, weight MAE and NLL after 1, 2, 4 and 8
 shakes, printed and stored in the checkpoint's ``metrics``. Writes ``classifiers/checkpoints/default.pt``
-(or ``--out``), with the dataset manifest's sha256 and the simulator version in its fingerprint.
+(or ``--out``), with the dataset manifest's sha256 and the simulator version it was recorded with (None for
+robot or imported audio) in its fingerprint.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import torch
 
 from nico_shake_env.capsules import MATERIALS
 
+from .checkpoint import dataset_sim_version, sim_version
 from .data import load_clips
 from .features import FeatureSettings
 from .sensing import DEFAULT_CHECKPOINT, SensingCore
@@ -55,6 +58,10 @@ def main(argv: list[str] | None = None) -> dict:
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
     data = load_clips(args.data, labels=MATERIALS)
+    recorded = dataset_sim_version(data.info)
+    if recorded is not None and recorded != sim_version():
+        raise SystemExit(f"{args.data} was recorded with simulator version {recorded}, this simulator is "
+                         f"{sim_version()}: re-record it (python -m nico_shake_env.record ...)")
     settings = FeatureSettings(sample_rate=data.sample_rate)
     tr, va = split_by_handover([c.group for c in data.clips], data.capsules, args.seed)
     if not va:
@@ -68,8 +75,9 @@ def main(argv: list[str] | None = None) -> dict:
     metrics = {"calibration": calibration, "history": result.history, "train_seconds": result.seconds,
                "train_clips": len(train), "heldout_clips": len(val)}
     print(json.dumps(calibration, indent=2))
-    core = SensingCore(result.model, settings)
-    path = core.save(args.out, data_sha256=data.manifest_sha256, metrics=metrics)
+    trained_on = {"data_sha256": data.manifest_sha256, "sim_version": recorded}
+    core = SensingCore(result.model, settings, fingerprint=trained_on)
+    path = core.save(args.out, metrics=metrics)
     print(f"trained in {result.seconds:.0f} s; wrote {path}")
     return metrics
 

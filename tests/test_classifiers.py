@@ -142,9 +142,11 @@ def test_sample_rate_and_shape_checks():
 
 def test_checkpoint_round_trip_and_mismatches(tmp_path):
     core = _untrained_core(1)
-    path = core.save(tmp_path / "core.pt", data_sha256="abc")
+    core.fingerprint = {"data_sha256": "abc", "sim_version": "1"}
+    path = core.save(tmp_path / "core.pt")
     raw = torch.load(path, weights_only=True)
     assert raw["labels"] == list(MATERIALS) and raw["fingerprint"]["data_sha256"] == "abc"
+    assert SensingCore.load(path).fingerprint["sim_version"] == "1"  # saving again keeps what it was trained on
     loaded = SensingCore.load(path)
     clips = [_noise_clip(seed=5), _noise_clip(seed=6)]
     a, b = core.predict_offline(clips), loaded.predict_offline(clips)

@@ -145,13 +145,22 @@ def test_missing_checkpoint_says_how_to_make_one(tmp_path):
         gym.make("nico_shake_env:NicoShake-v0", sensing=tmp_path / "none.pt")
 
 
-def test_core_trained_on_another_simulator_is_refused():
+def test_core_trained_on_another_simulator_is_refused(dataset, tmp_path):
+    import json
+    import shutil
+
     from classifiers import SensingCore
 
     core = SensingCore.load_default()
     core.fingerprint = dict(core.fingerprint, sim_version="0-old")
     with pytest.raises(ValueError, match="simulator version 0-old"):
         gym.make("nico_shake_env:NicoShake-v0", sensing=core)
+    old = shutil.copytree(dataset, tmp_path / "old")  # a replay dataset recorded by another simulator
+    info = json.loads((old / "dataset.json").read_text())
+    info["backend_settings"]["sim_version"] = "0-old"
+    (old / "dataset.json").write_text(json.dumps(info))
+    with pytest.raises(ValueError, match="replay backend's audio is from version 0-old"):
+        gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=old)
 
 
 def test_pickle_round_trip(dataset):

@@ -229,3 +229,46 @@ def test_import_with_a_labels_csv_and_bad_labels(tmp_path):
     (src / "b.wav").write_bytes(b"not audio")
     with pytest.raises(DatasetError, match="b.wav: no label"):
         import_folder(src, tmp_path / "ds3", labels_csv=tmp_path / "labels.csv")
+
+
+def test_resume_keeps_files_of_another_format_and_grows_the_materials(tmp_path):
+    quiet = np.zeros((100, 2), np.float32)
+    fields = {"capsule_id": "x", "weight_g": 1.0, "handover": 0, "shake_index": 0, "angle_deg": 0.0,
+              "frequency_hz": 1.0, "backend": "sim", "group": "g"}
+    writer = DatasetWriter(tmp_path, {"materials": ["a", "b"]}, audio_format="wav")
+    writer.add(quiet, 48000, clip_id="c1", material="a", **fields)
+    writer.add(quiet, 48000, clip_id="c2", material="b", **fields)
+    with pytest.raises(DatasetError, match="other settings"):  # the format is a setting: nothing deleted
+        DatasetWriter(tmp_path, {"materials": ["a", "b"]}, audio_format="flac")
+    assert sorted(p.name for p in (tmp_path / "audio").iterdir()) == ["c1.wav", "c2.wav"]
+    writer = DatasetWriter(tmp_path, {"materials": ["c"]}, audio_format="wav")  # resumed with other labels
+    assert writer.info["materials"] == ["a", "b", "c"] and writer.done == {"c1", "c2"}
+    with pytest.raises(DatasetError, match="material 'd' is not in the dataset's materials"):
+        writer.add(quiet, 48000, clip_id="c3", material="d", **fields)
+    assert len(open_dataset(tmp_path)) == 2
+
+
+def test_writer_refuses_audio_beyond_full_scale_for_flac(tmp_path):
+    writer = DatasetWriter(tmp_path, {"materials": ["a"]})
+    with pytest.raises(DatasetError, match="clip 'loud': samples beyond full scale"):
+        writer.add(np.full((10, 2), 1.5, np.float32), 48000, clip_id="loud", material="a")
+
+
+def test_replay_refuses_a_dataset_without_movements_and_names_the_row(tmp_path):
+    import_folder(RAMP, tmp_path, pattern=r"(?P<material>.+)_(?P<take>\d+)\.wav")
+    with pytest.raises(DatasetError, match=r"row 2 \(.*\): no movement"):
+        ReplayBackend(tmp_path)
+
+
+def test_import_refuses_two_files_with_one_stem(tmp_path):
+    src = tmp_path / "src"
+    src.mkdir()
+    for name in ("a.wav", "a.flac"):
+        sf.write(src / name, np.zeros(1000, np.float32), 48000)
+    with pytest.raises(DatasetError, match=r"\['a.flac', 'a.wav'\] share a name stem"):
+        import_folder(src, tmp_path / "ds", pattern=r"(?P<material>a)\.\w+")
+
+
+def test_replay_tells_its_simulator_version_and_fewest_repetitions(small):
+    replay = ReplayBackend(small)
+    assert replay.sim_version == "1" and replay.repetitions() == 4  # 2 hand-overs x 2 shakes per movement

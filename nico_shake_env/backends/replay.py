@@ -18,7 +18,7 @@ import numpy as np
 from ..audio.noise import ExternalNoise
 from ..capsules import Capsule
 from ..commands import ShakeCommand
-from ..dataset import open_dataset
+from ..dataset import DatasetError, open_dataset
 from ..recording import Recording
 
 __all__ = ["ReplayBackend"]
@@ -56,7 +56,7 @@ class ReplayBackend:
     ) -> None:
         self.noise = ExternalNoise(noise_gain, noise_dir)
         self.dataset = open_dataset(dataset_dir)
-        self.sample_rate = int(self.dataset.sample_rate or self.dataset.rows[0].sample_rate)
+        self.sample_rate = _check_replayable(self.dataset)
         self._rng = np.random.default_rng(seed)
         self._max_angle = max_angle_deg
         self._max_ratio = max_frequency_ratio
@@ -70,6 +70,20 @@ class ReplayBackend:
     @property
     def capsule_ids(self) -> tuple[str, ...]:
         return tuple(self._by_capsule)
+
+    @property
+    def sim_version(self) -> str | None:
+        """The simulator version the dataset was recorded with (None for robot or imported audio)."""
+        version = self.dataset.info.get("backend_settings", {}).get("sim_version")
+        return None if version is None else str(version)
+
+    def repetitions(self) -> int:
+        """The fewest clips any capsule holds of one movement: how many shakes of one command stay fresh."""
+        counts: dict[tuple, int] = {}
+        for row in self.dataset.rows:
+            key = (row.capsule_id, row.angle_deg, row.frequency_hz)
+            counts[key] = counts.get(key, 0) + 1
+        return min(counts.values())
 
     def load(self, capsule_or_id: Capsule | str, rng: np.random.Generator | None = None) -> None:
         """Start an episode with ``capsule`` (an id the dataset holds)."""
@@ -134,3 +148,19 @@ class ReplayBackend:
 
     def close(self) -> None:
         self._capsule = None
+
+
+def _check_replayable(dataset) -> int:
+    """The one sample rate of a dataset that can be replayed by command; errors name the row."""
+    if not dataset.rows:
+        raise DatasetError(f"{dataset.root / 'manifest.csv'}: no clips to replay")
+    rate = int(dataset.sample_rate or dataset.rows[0].sample_rate)
+    for i, row in enumerate(dataset.rows):
+        if not (np.isfinite(row.angle_deg) and np.isfinite(row.frequency_hz)):
+            raise DatasetError(f"{dataset.where(i)}: no movement (angle_deg, frequency_hz), so shakes cannot be "
+                               "replayed by command; imported audio trains sensing cores (classifiers.paper)")
+        if row.sample_rate != rate or row.channels != 2 or row.n_samples == 0:
+            raise DatasetError(f"{dataset.where(i)}: replay needs stereo clips at one sample rate ({rate} Hz) "
+                               f"with samples; this row has {row.channels} channels, {row.n_samples} samples "
+                               f"at {row.sample_rate} Hz")
+    return rate

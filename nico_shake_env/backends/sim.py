@@ -29,7 +29,8 @@ from ..version import SIM_VERSION
 
 __all__ = ["SimBackend"]
 
-PASCAL_PER_NEWTON = 0.0012  # modal force at the capsule -> signal units (tuned: coins-3 peaks near -3 dBFS)
+PASCAL_PER_NEWTON = 0.0012  # modal force at the capsule -> signal units (tuned by ear against the NICO clip;
+# the hardest coin and stone shakes reach full scale and clip, as the ears' ADC would)
 EGO_LEVEL = 0.0015  # servo ego noise, signal RMS at full no-load speed (tuned to the real NICO clip)
 BACKGROUND_LEVEL = 0.0004  # office background RMS, about -68 dBFS
 
@@ -143,7 +144,7 @@ class SimBackend:
             audio += EGO_LEVEL * ego_noise(np.abs(log.elbow_speed[start:]), n, sr, rng)
         if self._background:
             audio += office_background(n, sr, rng, level=BACKGROUND_LEVEL)
-        audio = self.noise.mix(audio, rng)
+        audio = np.clip(self.noise.mix(audio, rng), -1.0, 1.0)  # the ADC's full scale, as datasets store it
         self._lap("noise", clock)
         steps = plan.shake_starts - start
         bounds = np.minimum(np.round(steps * dt * sr).astype(int), n)

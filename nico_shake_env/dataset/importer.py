@@ -54,7 +54,8 @@ def _to_rate(audio: np.ndarray, rate: int, target: int) -> np.ndarray:
     if rate == target:
         return audio
     ratio = Fraction(target, rate).limit_denominator(1000)
-    return sps.resample_poly(audio, ratio.numerator, ratio.denominator, axis=0).astype(np.float32)
+    resampled = sps.resample_poly(audio, ratio.numerator, ratio.denominator, axis=0).astype(np.float32)
+    return np.clip(resampled, -1.0, 1.0)  # a full-scale recording overshoots a little: a recorder clips there
 
 
 def _to_channels(audio: np.ndarray, channels: tuple[int, ...] | None, path: Path) -> np.ndarray:
@@ -85,6 +86,9 @@ def import_folder(
     files = sorted(p for p in src.iterdir() if p.suffix.lower() in AUDIO_SUFFIXES)
     if not files:
         raise DatasetError(f"{src}: no .wav or .flac files")
+    stems = [p.stem for p in files]
+    if twins := sorted({p.name for p in files if stems.count(p.stem) > 1}):
+        raise DatasetError(f"{src}: {twins} share a name stem, which names their clips and group: rename one")
     hop_s = hop_s or clip_s
     writer = DatasetWriter(out, {
         "backend": "import", "backend_settings": {"source": str(src.resolve()), "clip_s": clip_s, "hop_s": hop_s},

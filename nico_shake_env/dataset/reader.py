@@ -100,9 +100,10 @@ class Dataset:
         for i in range(len(self)):
             self.audio(i)
 
-    def indices(self, **match) -> list[int]:
-        """Indices of the rows whose fields equal ``match`` (e.g. ``capsule_id="rice-2"``)."""
-        return [i for i, row in enumerate(self.rows) if all(getattr(row, k) == v for k, v in match.items())]
+    def where(self, index: int) -> str:
+        """Where row ``index`` is, for error messages: ``"<manifest>, row N (clip id)"``."""
+        clip_id = self.rows[index].clip_id
+        return f"{self.root / 'manifest.csv'}, row {self._line[clip_id]} ({clip_id})"
 
 
 def open_dataset(root: str | Path) -> Dataset:

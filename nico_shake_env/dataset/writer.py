@@ -43,24 +43,29 @@ class DatasetWriter:
             raise ValueError(f"audio_format must be one of {sorted(SUBTYPES)}, got {audio_format!r}")
         self.root = Path(root)
         self.audio_format = audio_format
-        self.info = {"format_version": FORMAT_VERSION, **info}
+        self.info = {"format_version": FORMAT_VERSION, "audio_format": audio_format, **info}
         (self.root / "audio").mkdir(parents=True, exist_ok=True)
         info_path = self.root / "dataset.json"
         if info_path.exists():
             old = json.loads(info_path.read_text())
+            old.setdefault("audio_format", audio_format)  # written before dataset.json recorded the format
             if _comparable(old) != _comparable(self.info):
                 raise DatasetError(f"{info_path}: cannot resume, the dataset was made with other settings: "
                                    f"{_comparable(old)} != {_comparable(self.info)}")
+            grown = list(old.get("materials", []))  # the labels already written keep their places
+            self.info["materials"] = grown + [m for m in self.info.get("materials", []) if m not in grown]
         self._write_info()
         self._manifest = self.root / "manifest.csv"
         self.done: set[str] = set()
+        listed: set[str] = set()
         if self._manifest.exists():
             with self._manifest.open(newline="") as f:
-                self.done = {row["clip_id"] for row in csv.DictReader(f)}
+                for row in csv.DictReader(f):
+                    self.done.add(row["clip_id"])
+                    listed.add(Path(row["file"]).name)
         else:
             with self._manifest.open("w", newline="") as f:
                 csv.writer(f).writerow(MANIFEST_COLUMNS)
-        listed = {f"{clip_id}.{audio_format}" for clip_id in self.done}
         for path in (self.root / "audio").iterdir():
             if path.name not in listed:
                 path.unlink()  # a partial file of a killed run, or a clip whose row was never appended
@@ -88,8 +93,14 @@ class DatasetWriter:
         if clip_id in self.done:
             raise DatasetError(f"{self._manifest}: clip {clip_id!r} is already in the dataset")
         audio = np.asarray(audio, dtype=np.float32)
-        if audio.ndim != 2 or not np.isfinite(audio).all():
-            raise DatasetError(f"clip {clip_id!r}: audio must be finite with shape (samples, channels)")
+        if audio.ndim != 2 or audio.shape[0] == 0 or not np.isfinite(audio).all():
+            raise DatasetError(f"clip {clip_id!r}: audio must be finite with shape (samples > 0, channels)")
+        if self.audio_format == "flac" and np.abs(audio).max() > 1.0:
+            raise DatasetError(f"clip {clip_id!r}: samples beyond full scale ({np.abs(audio).max():.3g}) would be "
+                               "clipped by 24-bit FLAC; scale or clip the audio first, or use audio_format='wav'")
+        if "materials" in self.info and fields["material"] not in self.info["materials"]:
+            raise DatasetError(f"clip {clip_id!r}: material {fields['material']!r} is not in the dataset's "
+                               f"materials {self.info['materials']}: add_material() first")
         name = f"{clip_id}.{self.audio_format}"
         final = self.root / "audio" / name
         tmp = final.with_name(name + ".tmp")

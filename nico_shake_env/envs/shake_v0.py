@@ -345,6 +345,8 @@ def _make_sensing(sensing):
 def _check_compatible(core, backend) -> None:
     """A core trained on another simulator's audio would hear features it was not trained on."""
     trained = (getattr(core, "fingerprint", None) or {}).get("sim_version")
-    if getattr(backend, "name", None) == "sim" and trained is not None and str(trained) != SIM_VERSION:
-        raise ValueError(f"the sensing core was trained on simulator version {trained}, this simulator is "
-                         f"{SIM_VERSION}: retrain it (python -m classifiers.train_default --data DIR)")
+    heard = SIM_VERSION if getattr(backend, "name", None) == "sim" else getattr(backend, "sim_version", None)
+    if trained is not None and heard is not None and str(trained) != str(heard):
+        raise ValueError(f"the sensing core was trained on simulator version {trained}, the {backend.name} "
+                         f"backend's audio is from version {heard}: retrain the core "
+                         "(python -m classifiers.train_default --data DIR) or re-record the dataset")
