@@ -12,6 +12,7 @@ movements per material (``learned_actions.png``); with ``--noise-gains`` one set
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 from collections import Counter
@@ -29,8 +30,8 @@ from .training import BENCHMARK_DATA_SEED, REPO, ensure_dataset
 __all__ = ["THRESHOLDS", "main", "run_benchmark", "summarise"]
 
 BENCHMARK_DATA = REPO / "data" / "benchmark"
+BENCHMARK_HANDOVERS = 4  # 2 clips per movement each: 8 per (capsule, movement), so fixed-8 hears no clip twice
 THRESHOLDS = (0.5, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99, 0.995)
-FIXED_N = tuple(range(1, 9))
 
 
 def wilson_ci(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -62,7 +63,7 @@ def summarise(kind: str, episodes: list[Episode]) -> dict:
 
 
 def _policies(env, model: Path | None):
-    yield from (FixedPolicy(env, n) for n in FIXED_N)
+    yield from (FixedPolicy(env, n) for n in range(1, env.unwrapped.shake_budget + 1))
     yield from (ThresholdPolicy(env, tau) for tau in THRESHOLDS)
     yield VotePolicy(env)
     yield RandomPolicy(env, seed=0)
@@ -169,6 +170,27 @@ def plots(result: dict, runs: dict[str, list[Episode]], out: Path) -> None:
             plt.close(fig)
 
 
+def _agent_env_kwargs(model: Path | None) -> dict:
+    """The env arguments the agent was trained with (its ``config.json``), except where its data came from:
+    the benchmark plays every policy by the rules the agent learned."""
+    config = None if model is None else Path(model).parent / "config.json"
+    if config is None or not config.is_file():
+        return {}
+    kwargs = json.loads(config.read_text()).get("env_kwargs", {})
+    return {k: v for k, v in kwargs.items() if k not in ("backend", "dataset", "noise_gain", "noise_dir", "capsules")}
+
+
+def _check_benchmark_data(env, data: Path) -> None:
+    """Refuse a benchmark that would flatter: clips heard twice in an episode, or the core's own training clips."""
+    fresh = env.backend.repetitions()
+    if fresh < env.shake_budget:
+        raise SystemExit(f"{data} holds only {fresh} clips of some capsule's movement, fewer than the shake budget "
+                         f"({env.shake_budget}): a fixed policy would hear clips twice; record more hand-overs")
+    trained_on = (getattr(env.sensing, "fingerprint", None) or {}).get("data_sha256")
+    if trained_on is not None and trained_on == hashlib.sha256((Path(data) / "manifest.csv").read_bytes()).hexdigest():
+        raise SystemExit(f"{data} is the dataset the sensing core was trained on: benchmark on other clips")
+
+
 def main(argv: list[str] | None = None) -> dict:
     import gymnasium as gym
     import torch
@@ -185,11 +207,13 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
-    data = args.dataset or ensure_dataset(BENCHMARK_DATA, BENCHMARK_DATA_SEED, handovers=2)
+    data = args.dataset or ensure_dataset(BENCHMARK_DATA, BENCHMARK_DATA_SEED, handovers=BENCHMARK_HANDOVERS)
+    trained_with = _agent_env_kwargs(args.model)
     results = {}
     for gain in (float(g) for g in args.noise_gains.split(",")):
         env = gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=str(data), noise_gain=gain,
-                       capsules=args.capsules.split(",") if args.capsules else None)
+                       capsules=args.capsules.split(",") if args.capsules else None, **trained_with)
+        _check_benchmark_data(env.unwrapped, data)
         plan = schedule(env.unwrapped.capsule_ids, args.episodes_per_capsule, seed=args.seed)
         result, runs = run_benchmark(env, plan, model=args.model)
         env.close()

@@ -26,7 +26,7 @@ CAPS = ("coins-2", "sand-2")  # an easy two-capsule setting
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory):
     out = tmp_path_factory.mktemp("grid")
-    record(out, protocol="grid", capsules=list(CAPS), shakes=18, handovers=2, seed=9, progress=False)
+    record(out, protocol="grid", capsules=list(CAPS), shakes=18, handovers=4, seed=9, progress=False)  # 8 per movement
     return out
 
 
@@ -74,7 +74,8 @@ def test_benchmark_writes_the_fields_and_uses_one_schedule(dataset, tmp_path):
 
 def test_tiny_ppo_beats_random_and_is_benchmarked(dataset, tmp_path):
     model = train_main(["--dataset", str(dataset), "--timesteps", "3000", "--n-envs", "2", "--out", str(tmp_path),
-                        "--eval-freq", "1500", "--no-progress", "--env-kwargs", f"capsules={list(CAPS)!r}"])
+                        "--eval-freq", "1500", "--no-progress",
+                        "--env-kwargs", f"capsules={list(CAPS)!r}", "shake_budget=6"])
     config = json.loads((tmp_path / "config.json").read_text())
     assert config["algo"] == "ppo" and config["timesteps"] == 3000 and config["env_kwargs"]["capsules"] == list(CAPS)
     assert (tmp_path / "learning_curve.png").is_file() and list((tmp_path / "tb").iterdir())
@@ -86,7 +87,15 @@ def test_tiny_ppo_beats_random_and_is_benchmarked(dataset, tmp_path):
     result = evaluate_main(["--dataset", str(dataset), "--model", str(model), "--out", str(tmp_path / "bench"),
                             "--episodes-per-capsule", "2"])[0.0]
     assert result["policies"]["learned"]["kind"] == "learned" and "on_or_above_threshold_curve" in result["verdict"]
+    fixed = sorted(int(name.split("-")[1]) for name in result["policies"] if name.startswith("fixed-"))
+    assert fixed == list(range(1, 7))  # the benchmark plays by the agent's rules: its shake budget of 6
     assert (tmp_path / "bench" / "learned_actions.png").is_file()
+
+
+def test_benchmark_refuses_data_that_would_repeat_clips(tmp_path):
+    record(tmp_path / "thin", protocol="grid", capsules=["coins-2"], shakes=18, handovers=1, seed=9, progress=False)
+    with pytest.raises(SystemExit, match="only 2 clips of some capsule's movement, fewer than the shake budget"):
+        evaluate_main(["--dataset", str(tmp_path / "thin"), "--out", str(tmp_path / "b")])
 
 
 def test_missing_model_says_how_to_train(tmp_path):
