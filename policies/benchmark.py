@@ -68,7 +68,9 @@ def _policies(env, model: Path | None):
     yield VotePolicy(env)
     yield RandomPolicy(env, seed=0)
     if model is not None:
-        yield LearnedPolicy(model)
+        learned = LearnedPolicy(model)
+        learned.check_spaces(env)
+        yield learned
 
 
 def run_benchmark(env, plan, *, model: Path | None) -> tuple[dict, dict[str, list[Episode]]]:

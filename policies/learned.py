@@ -32,7 +32,8 @@ class LearnedPolicy:
     ----------
     path : path
         The model zip. Its algorithm is read from ``config.json`` beside it (as ``train_agent.py`` writes
-        it) or given as ``algo``; ``vecnormalize.pkl`` beside it, if present, normalises observations.
+        it) or given as ``algo``; ``vecnormalize.pkl`` beside it (``train_agent.py``) or in
+        ``<env id>/`` beside it (rl-zoo3), if present, normalises observations.
     """
 
     kind = "learned"
@@ -48,13 +49,21 @@ class LearnedPolicy:
         self.algo = algo
         self.model = algo_class(algo).load(path, device="cpu")
         self._normalize = None
-        stats = path.parent / "vecnormalize.pkl"
-        if stats.is_file():
-            import pickle
+        for stats in (path.parent / "vecnormalize.pkl", path.parent / "NicoShake-v0" / "vecnormalize.pkl"):
+            if stats.is_file():
+                import pickle
 
-            with stats.open("rb") as f:
-                self._normalize = pickle.load(f)
+                with stats.open("rb") as f:
+                    self._normalize = pickle.load(f)
+                break
         self.reset()
+
+    def check_spaces(self, env) -> None:
+        """Refuse an env whose observations or actions differ from the ones the model was trained on."""
+        for what in ("observation_space", "action_space"):
+            trained, here = getattr(self.model, what), getattr(env, what)
+            if trained != here:
+                raise ValueError(f"{self.name}: the model was trained with {what} {trained}, this env has {here}")
 
     def reset(self) -> None:
         self._state = None

@@ -57,16 +57,35 @@ def _schedule(value):
     return value
 
 
+ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "env_kwargs", "normalize")  # rl-zoo3's, not the algorithm's
+
+
+def _expression(value):
+    """rl-zoo3 writes dicts as Python expressions (``"dict(net_arch=[64])"``): evaluated with dict() only."""
+    return eval(value, {"__builtins__": {}, "dict": dict}) if isinstance(value, str) else value
+
+
 def _algo_kwargs(algo: str, params: dict) -> dict:
+    """The algorithm's keyword arguments from rl-zoo3 hyperparameters; a key it does not take is an error."""
+    import inspect
+
     from .learned import algo_class
 
-    cls = algo_class(algo)
-    accepted = set(cls.__init__.__code__.co_varnames)
-    kwargs = {k: _schedule(v) for k, v in params.items() if k in accepted and k not in ("policy", "env", "seed")}
-    if isinstance(kwargs.get("policy_kwargs"), str):
-        # rl-zoo3 writes policy_kwargs as a Python expression; evaluate it with dict() and nothing else
-        kwargs["policy_kwargs"] = eval(kwargs["policy_kwargs"], {"__builtins__": {}, "dict": dict})
+    accepted = set(inspect.signature(algo_class(algo)).parameters) - {"policy", "env", "seed"}
+    if unknown := sorted(set(params) - accepted - set(ZOO_KEYS)):
+        raise ValueError(f"hyperparameters {unknown} are not arguments of {algo} (nor rl-zoo3's {list(ZOO_KEYS)})")
+    kwargs = {k: _schedule(v) for k, v in params.items() if k in accepted}
+    if "policy_kwargs" in kwargs:
+        kwargs["policy_kwargs"] = _expression(kwargs["policy_kwargs"])
     return kwargs
+
+
+def _normalize_kwargs(params: dict) -> dict | None:
+    """rl-zoo3's ``normalize``: ``true`` or a dict of VecNormalize arguments; None when absent or false."""
+    value = _expression(params.get("normalize", False))
+    if value is False:
+        return None
+    return {} if value is True else dict(value)
 
 
 def _eval_callback(eval_env, out: Path, eval_freq: int, episodes: int):
@@ -125,15 +144,16 @@ def train(
     dataset: str | Path | None = None,
     out: str | Path = "runs/agent",
     env_kwargs: dict | None = None,
+    hyperparams: dict | None = None,
     eval_freq: int = 10_000,
     eval_episodes: int = 60,
     progress_bar: bool = True,
 ) -> Path:
-    """Train and save a model; returns the path of ``model.zip``."""
+    """Train and save a model; returns the path of ``model.zip``. ``hyperparams`` override the yml's."""
     import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     import nico_shake_env  # noqa: F401  (registers NicoShake-v0)
 
@@ -142,53 +162,70 @@ def train(
     torch.set_num_threads(1)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    params = _hyperparams(algo)
-    kwargs = {**(params.pop("env_kwargs", None) or {}), **(env_kwargs or {}), "backend": backend}
+    params = {**_hyperparams(algo), **(hyperparams or {})}
+    _algo_kwargs(algo, params)  # an unknown hyperparameter fails now, before any data is recorded
+    yml_kwargs = params.pop("env_kwargs", None) or {}
+    kwargs = {**yml_kwargs, **(env_kwargs or {}), "backend": backend}
     if backend == "replay":
-        data = Path(dataset or kwargs.get("dataset") or AGENT_DATA)
-        data = data if data.is_absolute() else REPO / data
-        if dataset is None:  # the default data: recorded on first use, resumed if interrupted
+        # a folder named on the command line is relative to where you are, one in the hyperparameters file to
+        # the repository (as rl-zoo3 runs from it)
+        named = dataset or (env_kwargs or {}).get("dataset")
+        data = Path(named).resolve() if named else REPO / yml_kwargs.get("dataset", AGENT_DATA)
+        if data == AGENT_DATA:  # the default data: recorded on first use, resumed if interrupted
             ensure_dataset(data, AGENT_DATA_SEED, handovers=AGENT_HANDOVERS)
         kwargs["dataset"] = str(data)
     else:
         kwargs.pop("dataset", None)
-    n_envs = n_envs or int(params.get("n_envs", 4))
+    robot = backend == "nico"
+    if robot and (n_envs or 1) != 1:
+        raise ValueError("the real robot is one env: train with --n-envs 1 (and no separate evaluation env)")
+    n_envs = 1 if robot else n_envs or int(params.get("n_envs", 4))
     timesteps = timesteps or int(float(params.get("n_timesteps", 2e5)))
     policy = "MlpLstmPolicy" if algo == "recurrent-ppo" else params.get("policy", "MlpPolicy")
-    vec_cls = DummyVecEnv if backend == "replay" else SubprocVecEnv
+    vec_cls = SubprocVecEnv if backend == "sim" else DummyVecEnv  # sim is slow: one process per env
     env = make_vec_env("NicoShake-v0", n_envs=n_envs, seed=seed, env_kwargs=kwargs, vec_env_cls=vec_cls)
-    eval_env = make_vec_env("NicoShake-v0", n_envs=1, seed=seed + 10_000, env_kwargs=kwargs)
+    normalize = _normalize_kwargs(params)
+    if normalize is not None:
+        env = VecNormalize(env, gamma=params.get("gamma", 0.99), **normalize)
     model = algo_class(algo)(policy, env, seed=seed, device="cpu",
                              tensorboard_log=str(out / "tb"), verbose=0, **_algo_kwargs(algo, params))
-    evaluation = _eval_callback(eval_env, out, max(eval_freq // n_envs, 1), eval_episodes)
-    checkpoints = CheckpointCallback(max(50_000 // n_envs, 1), str(out / "checkpoints"), name_prefix="model")
+    callbacks = [CheckpointCallback(max(50_000 // n_envs, 1), str(out / "checkpoints"), name_prefix="model")]
+    evaluation = None
+    if not robot:  # evaluating on the robot would need a second robot
+        eval_env = make_vec_env("NicoShake-v0", n_envs=1, seed=seed + 10_000, env_kwargs=kwargs)
+        if normalize is not None:  # statistics synced from the training env by EvalCallback
+            eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
+        evaluation = _eval_callback(eval_env, out, max(eval_freq // n_envs, 1), eval_episodes)
+        callbacks.append(evaluation)
     start = time.perf_counter()
-    model.learn(total_timesteps=timesteps, callback=CallbackList([evaluation, checkpoints]),
-                progress_bar=progress_bar)
+    model.learn(total_timesteps=timesteps, callback=CallbackList(callbacks), progress_bar=progress_bar)
     seconds = time.perf_counter() - start
     path = out / "model.zip"
     model.save(path)
+    if normalize is not None:
+        env.save(str(out / "vecnormalize.pkl"))  # LearnedPolicy applies it
     config = {"algo": algo, "timesteps": timesteps, "n_envs": n_envs, "seed": seed, "env_id": "NicoShake-v0",
               "env_kwargs": kwargs, "policy": policy, "hyperparams": params,
               "train_seconds": seconds, "data_seeds": {"sensing": SENSING_DATA_SEED, "agent": AGENT_DATA_SEED,
                                                        "benchmark": BENCHMARK_DATA_SEED},
-              "eval_curve": evaluation.curve}
+              "eval_curve": evaluation.curve if evaluation else []}
     (out / "config.json").write_text(json.dumps(config, indent=2) + "\n")
-    if evaluation.curve:
+    if evaluation and evaluation.curve:
         _plot_curve(evaluation.curve, out / "learning_curve.png")
     env.close()
-    eval_env.close()
+    if evaluation:
+        evaluation.eval_env.close()
     print(f"trained {algo} for {timesteps} steps in {seconds:.0f} s; model in {path}")
     return path
 
 
-def _parse_env_kwargs(items: list[str]) -> dict:
+def _parse_pairs(items: list[str]) -> dict:
     """``key=value`` pairs; values are Python literals where they parse, strings otherwise."""
     out = {}
     for item in items:
         key, sep, value = item.partition("=")
         if not sep:
-            raise SystemExit(f"--env-kwargs takes key=value pairs, got {item!r}")
+            raise SystemExit(f"--env-kwargs and --hyperparams take key=value pairs, got {item!r}")
         try:
             out[key] = ast.literal_eval(value)
         except (ValueError, SyntaxError):
@@ -209,8 +246,11 @@ def main(argv: list[str] | None = None) -> Path:
     parser.add_argument("--out", type=Path, default=Path("runs/agent"))
     parser.add_argument("--eval-freq", type=int, default=10_000)
     parser.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--hyperparams", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="override hyperparams/<algo>.yml, e.g. n_steps=512 normalize=True")
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     return train(algo=args.algo, timesteps=args.timesteps, n_envs=args.n_envs, seed=args.seed, backend=args.backend,
-                 dataset=args.dataset, out=args.out, env_kwargs=_parse_env_kwargs(args.env_kwargs),
+                 dataset=args.dataset, out=args.out, env_kwargs=_parse_pairs(args.env_kwargs),
+                 hyperparams=_parse_pairs(args.hyperparams),
                  eval_freq=args.eval_freq, progress_bar=not args.no_progress)

@@ -98,6 +98,24 @@ def test_benchmark_refuses_data_that_would_repeat_clips(tmp_path):
         evaluate_main(["--dataset", str(tmp_path / "thin"), "--out", str(tmp_path / "b")])
 
 
+def test_normalized_training_saves_its_statistics_and_the_policy_applies_them(dataset, tmp_path):
+    model = train_main(["--dataset", str(dataset), "--timesteps", "256", "--n-envs", "1", "--out", str(tmp_path),
+                        "--eval-freq", "256", "--no-progress", "--env-kwargs", f"capsules={list(CAPS)!r}",
+                        "--hyperparams", "normalize=True", "n_steps=128", "batch_size=64"])
+    assert (tmp_path / "vecnormalize.pkl").is_file()
+    policy = LearnedPolicy(model)
+    env = _env(dataset)
+    obs, info = env.reset(seed=0)
+    normalized = policy._normalize.normalize_obs(obs)
+    assert not np.allclose(normalized, obs)  # the statistics moved the observation
+    expected, _ = policy.model.predict(normalized, deterministic=True)
+    assert policy._normalize is not None and policy.act(obs, info) == int(expected)
+    with pytest.raises(ValueError, match="trained with action_space"):
+        policy.check_spaces(_env(dataset, counts=(1,)))
+    with pytest.raises(ValueError, match=r"\['n_stepz'\] are not arguments of ppo"):
+        train_main(["--dataset", str(dataset), "--out", str(tmp_path / "x"), "--hyperparams", "n_stepz=3"])
+
+
 def test_missing_model_says_how_to_train(tmp_path):
     with pytest.raises(FileNotFoundError, match="train_agent.py"):
         LearnedPolicy(tmp_path / "nope.zip")
