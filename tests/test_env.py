@@ -109,6 +109,9 @@ def test_episode_rewards_and_info(dataset):
     assert not terminated and not truncated and info["shakes"] == 2
     assert reward == pytest.approx(-0.1 * 2 / 1.5) == info["reward_shake"]
     assert obs[12] == pytest.approx(2 / 3) and "is_success" not in info
+    assert obs[13] == pytest.approx((2 / 1.5) / (3 / 0.75))  # of the 4 s the budget allows at 0.75 Hz
+    masks = env.unwrapped.action_masks()  # 1 shake left: commit and the single shakes only
+    assert masks[0] and masks[1] and not masks[2] and masks.sum() == 1 + 9
     obs, reward, terminated, truncated, info = env.step(2)  # 2 more shakes, 1 left in the budget
     assert terminated and info["shakes_clipped"] == 1 and info["shakes"] == 3  # the budget commits
     right = info["predicted_material"] == "coins"
@@ -152,6 +155,8 @@ def test_core_trained_on_another_simulator_is_refused(dataset, tmp_path):
     from classifiers import SensingCore
 
     core = SensingCore.load_default()
+    envs = [gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=dataset, sensing=core) for _ in "ab"]
+    assert len({id(core), *(id(e.unwrapped.sensing) for e in envs)}) == 3  # each env its own recurrent state
     core.fingerprint = dict(core.fingerprint, sim_version="0-old")
     with pytest.raises(ValueError, match="simulator version 0-old"):
         gym.make("nico_shake_env:NicoShake-v0", sensing=core)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import itertools
 import math
 from collections.abc import Sequence
@@ -58,7 +59,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
     | 10 | weight estimate / 70 g |
     | 11 | weight uncertainty (std) / 70 g |
     | 12 | share of the shake budget spent |
-    | 13 | seconds of shaking so far / the longest the budget allows |
+    | 13 | seconds of shaking so far / the longest the budget allows (all of it at the lowest frequency) |
     | 14 | wrist angle of the last shake / 90 degrees (0 before any) |
     | 15 | frequency of the last shake, 0.5-2 Hz mapped to 0-1 (0 before any) |
 
@@ -88,7 +89,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
     |---|---|---|
     | ``backend`` | ``"sim"`` | ``"sim"``, ``"replay"``, ``"nico"`` or a backend object |
     | ``dataset`` | ``None`` | dataset folder, for ``"replay"`` |
-    | ``sensing`` | ``None`` | a checkpoint path or a ``SensingCore``; ``None`` loads the shipped one |
+    | ``sensing`` | ``None`` | a checkpoint path, or a ``SensingCore`` (copied); ``None``: the shipped one |
     | ``capsules`` | all 30 | capsule ids to draw from |
     | ``angles``, ``frequencies``, ``counts`` | ``(0, 45, 90)``, ``(0.75, 1, 1.5)``, ``(1, 2)`` | the action grid |
     | ``shake_budget`` | 8 | shakes per episode |
@@ -148,7 +149,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
         self.capsule_ids = tuple(ids)
         self.action_space = spaces.Discrete(1 + len(self.commands))
         self.observation_space = spaces.Box(0.0, 1.0, shape=(N_OBS,), dtype=np.float32)
-        self._max_seconds = self.shake_budget / FREQUENCY_RANGE_HZ[0]
+        self._max_seconds = self.shake_budget / min(c.frequency_hz for c in self.commands)
         self._done = True
         self._last: Recording | None = None
         self._encoded: dict[str, object] = {}  # shake embeddings of replayed clips, by clip id
@@ -161,8 +162,9 @@ class NicoShakeEnv(gym.Env, EzPickle):
         return None if int(action) == 0 else self.commands[int(action) - 1]
 
     def action_masks(self) -> np.ndarray:
-        """For MaskablePPO: every action is allowed at every step (bool (n,))."""
-        return np.ones(self.action_space.n, dtype=bool)
+        """For MaskablePPO: committing, and every command that fits in what is left of the budget (bool (n,))."""
+        left = self.shake_budget - getattr(self, "_shakes", 0)
+        return np.array([True] + [c.count <= left for c in self.commands], dtype=bool)
 
     # ---- the Gymnasium API -------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -339,7 +341,7 @@ def _make_sensing(sensing):
         return SensingCore.load_default()
     if isinstance(sensing, str | Path):
         return SensingCore.load(sensing)
-    return sensing
+    return copy.deepcopy(sensing)  # one core per env: envs of a vector env must not share recurrent state
 
 
 def _check_compatible(core, backend) -> None:
