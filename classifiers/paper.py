@@ -20,6 +20,7 @@ import csv
 import json
 import math
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -70,15 +71,20 @@ def make_split(data: LoadedData, mode: str, rng: np.random.Generator, fold: int 
     names = [sorted(groups)[i] for i in rng.permutation(len(groups))]
 
     def take(pool: list[str], target: int) -> list[str]:
+        """Groups of ``pool`` up to ``target`` clips, one per capsule first, never a capsule's last group in
+        the pool: every capsule tested or validated keeps a hand-over to train on."""
+        left = Counter(capsule_of[g] for g in pool)
         chosen, caps, count = [], set(), 0
         for one_per_capsule in (True, False):
             for g in pool:
                 if count >= target:
                     break
-                if g in chosen or (one_per_capsule and capsule_of[g] in caps):
+                capsule = capsule_of[g]
+                if g in chosen or left[capsule] < 2 or (one_per_capsule and capsule in caps):
                     continue
                 chosen.append(g)
-                caps.add(capsule_of[g])
+                caps.add(capsule)
+                left[capsule] -= 1
                 count += len(groups[g])
         return chosen
 
@@ -275,6 +281,7 @@ def main(argv: list[str] | None = None) -> dict:
         tr, va, te = make_split(data, args.split, rng, fold=s)
         sizes = {"train": len(tr), "val": len(va), "test": len(te)}
         if len(va) == 0:
+            log(f"split {s}: no hand-over left for validation; early stopping watches the training clips")
             va = tr
         mat_model, _ = train_paper([f_mat[i] for i in tr], mat_y[tr], [f_mat[i] for i in va], mat_y[va],
                                    task="material", n_classes=n_cls, max_epochs=args.max_epochs, seed=args.seed + s)

@@ -236,3 +236,22 @@ def test_leave_one_recording_out_keeps_every_recording_whole():
         assert len(tr) + len(va) + len(te) == len(clips)
         tested += sides[2]
     assert sorted(tested) == [f"rec{g}" for g in range(5)]  # each recording tested exactly once
+
+
+def test_handover_split_holds_out_whole_handovers_and_trains_on_every_tested_capsule():
+    from classifiers.data import LoadedData
+    from classifiers.paper import make_split
+    from classifiers.train import Clip
+
+    capsules = [f"cap{c}" for c in range(30) for _ in range(2) for _ in range(18)]  # the paper: 30 x 2 x 18
+    groups = [f"cap{c}/h{h}" for c in range(30) for h in range(2) for _ in range(18)]
+    clips = [Clip(np.zeros((10, 2), np.float32), 0, 1.0, g) for g in groups]
+    data = LoadedData(clips, ("a",), capsules, "", {}, 48000)
+    rng = np.random.default_rng(0)
+    for _ in range(15):
+        tr, va, te = make_split(data, "handover", rng)
+        sides = [{groups[i] for i in part} for part in (tr, va, te)]
+        assert not (sides[0] & sides[1]) and not (sides[0] & sides[2]) and not (sides[1] & sides[2])
+        assert (len(tr), len(va), len(te)) == (900, 90, 90)
+        trained = {capsules[i] for i in tr}
+        assert {capsules[i] for i in (*va, *te)} <= trained  # no capsule is judged unheard
