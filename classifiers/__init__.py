@@ -3,7 +3,8 @@
     from classifiers import SensingCore
     core = SensingCore.load_default()      # classifiers/checkpoints/default.pt
     core.reset()
-    belief = core.update(recording.audio)  # after every shake: probs (10,), weight_g, weight_std_g
+    for i in range(len(recording.segments)):  # one update per shake of a backend's Recording
+        belief = core.update(recording.shake(i), recording.sample_rate)  # probs (10,), weight_g, weight_std_g
 """
 
 from .checkpoint import CheckpointMismatchError, fingerprint, load_checkpoint, save_checkpoint

@@ -20,7 +20,7 @@ import numpy as np
 import scipy.fft
 import torch
 
-__all__ = ["FEATURE_CODE_VERSION", "FeatureSettings", "FeatureExtractor", "mfcc", "n_frames"]
+__all__ = ["FEATURE_CODE_VERSION", "FeatureSettings", "mfcc"]
 
 # Bump when the numbers this module computes change for the same settings: checkpoints record it.
 FEATURE_CODE_VERSION = "1"
@@ -112,16 +112,6 @@ class FeatureSettings:
         """The paper's material front end: 21 MFCC, normalised, no level channel."""
         return cls(n_mfcc=21, level=False)
 
-    @classmethod
-    def paper_weight(cls) -> FeatureSettings:
-        """The paper's weight front end: 27 MFCC, normalised, no level channel."""
-        return cls(n_mfcc=27, level=False)
-
-
-def n_frames(n_samples: int, settings: FeatureSettings) -> int:
-    """Frames of a clip of ``n_samples`` (centred framing): ``1 + n_samples // hop``."""
-    return 1 + n_samples // settings.hop_length
-
 
 @lru_cache(maxsize=32)
 def _matrices(settings: FeatureSettings) -> tuple[np.ndarray, torch.Tensor, torch.Tensor]:
@@ -195,14 +185,3 @@ def mfcc(audio: np.ndarray, settings: FeatureSettings) -> np.ndarray:
         level_b = np.log10(max(rms, 1e-6) ** 2)  # bels re full scale: -12 (silence floor) .. 0
         parts.append(np.full((len(parts[0]), 1), level_b))
     return np.concatenate(parts, axis=1).astype(np.float32)
-
-
-class FeatureExtractor:
-    """``FeatureExtractor(settings)(audio) -> (frames, n_features)``: :func:`mfcc` bound to its settings."""
-
-    def __init__(self, settings: FeatureSettings) -> None:
-        self.settings = settings
-        _matrices(settings)  # build the matrices now, not on the first clip
-
-    def __call__(self, audio: np.ndarray) -> np.ndarray:
-        return mfcc(audio, self.settings)

@@ -151,10 +151,10 @@ class SensingCore:
         return self._belief
 
     def frames(self, audio: np.ndarray, sample_rate: int = 48_000) -> np.ndarray:
-        """Features of one shake: (n, 2) audio -> (frames, F) float32."""
+        """Features of one shake: (n, 2) stereo or (n,) mono audio -> (frames, F) float32."""
         audio = np.asarray(audio)
         if audio.ndim not in (1, 2) or (audio.ndim == 2 and audio.shape[1] != 2):
-            raise ValueError(f"audio must be (n, 2) stereo, got shape {audio.shape}")
+            raise ValueError(f"audio must be (n, 2) stereo or (n,) mono, got shape {audio.shape}")
         return mfcc(resample(audio, sample_rate, self.features.sample_rate), self.features)
 
     def update(self, audio: np.ndarray, sample_rate: int = 48_000) -> Belief:
