@@ -8,9 +8,14 @@ import numpy as np
 
 from .commands import ShakeCommand
 
-__all__ = ["SAMPLE_RATE", "Recording"]
+__all__ = ["SAMPLE_RATE", "Recording", "segments"]
 
 SAMPLE_RATE = 48_000  # the paper: 48 kHz stereo from the two ear microphones
+
+
+def segments(bounds) -> tuple[tuple[int, int], ...]:
+    """One (start, stop) sample range per shake from the n + 1 boundaries of n shakes."""
+    return tuple((int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True))
 
 
 @dataclass(frozen=True)

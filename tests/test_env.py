@@ -245,6 +245,8 @@ def test_noise_gain_range_draws_one_gain_per_episode_from_the_env_rng(dataset):
     assert [env.reset(seed=s)[1]["noise_gain"] for s in (0, 1, 2, 3)] == gains  # seeded: the same again
     _, info = _make("replay", dataset, noise_gain=0.1).reset(seed=0)
     assert info["noise_gain"] == 0.1
+    assert _make("replay", dataset, noise_gain=np.float32(0.25)).unwrapped.backend.noise.gain == 0.25
+    assert _make("replay", dataset, noise_gain=np.array([0.0, 0.2])).unwrapped.noise_range == (0.0, 0.2)
     for bad in ((0.2, 0.1), (0.0, 1.5), (0.1, 0.2, 0.3), "loud"):
         with pytest.raises(ValueError, match="noise_gain"):
             _make("replay", dataset, noise_gain=bad)

@@ -16,8 +16,7 @@ import soundfile as sf
 from scipy import fft as sfft
 from scipy import signal as sps
 
-SAMPLE_RATE = 48_000
-"""Sample rate of the shipped noise clips and of :class:`NoiseBank` output (Hz)."""
+from ..recording import SAMPLE_RATE  # of the shipped noise clips and of NoiseBank's output
 
 MX64_GEAR_RATIO = 200.0
 """Dynamixel MX-64 gear reduction: motor shaft speed = 200 x joint speed."""
@@ -451,10 +450,12 @@ class ExternalNoise:
             self._bank = NoiseBank(self.folder) if self.folder else NoiseBank.default()
         self._gain = value
 
-    def mix(self, audio: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    def mix(self, audio: np.ndarray, rng: np.random.Generator, sample_rate: int) -> np.ndarray:
         """``audio`` (n, 2) with a random noise clip mixed in at the gain; unchanged (no draw) at gain 0."""
         if self._gain == 0.0:
             return audio
+        if sample_rate != SAMPLE_RATE:
+            raise ValueError(f"external noise is mixed at {SAMPLE_RATE} Hz; this audio is at {sample_rate} Hz")
         return mix_external(audio, self._bank.sample(len(audio), rng), self._gain)
 
 

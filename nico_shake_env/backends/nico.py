@@ -25,7 +25,7 @@ from ..audio.noise import ExternalNoise
 from ..capsules import Capsule
 from ..commands import ShakeCommand
 from ..physics.trajectory import DUTY, WRIST_SPEED_RAD_S
-from ..recording import SAMPLE_RATE, Recording
+from ..recording import SAMPLE_RATE, Recording, segments
 from ..robot.arm import JointTimeoutError, MotionError, SafeArm, open_robot
 from ..robot.config import RobotConfig
 from ..robot.ears import AudioOverflowError, Ears, file_device
@@ -187,13 +187,13 @@ class NicoBackend:
         except BaseException:
             arm.stop()
             raise
-        audio = self.noise.mix(audio, self._rng)
+        audio = self.noise.mix(audio, self._rng, sr)
         bounds = [min(int(round(i * sr / command.frequency_hz)), n) for i in range(command.count + 1)]
         bounds[-1] = n
         return Recording(
             audio=np.ascontiguousarray(audio, dtype=np.float32),
             sample_rate=sr,
-            segments=tuple((a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True)),
+            segments=segments(bounds),
             command=command,
             joints={name: v.astype(np.float64) for name, v in joints.items()},
             joint_times_s=times,

@@ -19,7 +19,7 @@ from ..audio.noise import ExternalNoise
 from ..capsules import Capsule
 from ..commands import ShakeCommand
 from ..dataset import DatasetError, open_dataset
-from ..recording import Recording
+from ..recording import Recording, segments
 
 __all__ = ["ReplayBackend"]
 
@@ -135,12 +135,12 @@ class ReplayBackend:
             chosen.append(pool.pop(int(self._rng.integers(len(pool)))))
             parts.append(clips[chosen[-1]])
         audio = np.concatenate(parts) if len(parts) > 1 else parts[0].copy()
-        audio = self.noise.mix(audio, self._rng)
+        audio = self.noise.mix(audio, self._rng, self.sample_rate)
         bounds = np.cumsum([0] + [len(p) for p in parts])
         return Recording(
             audio=np.ascontiguousarray(audio, dtype=np.float32),
             sample_rate=self.sample_rate,
-            segments=tuple((int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True)),
+            segments=segments(bounds),
             command=command,
             capsule_id=self._capsule,
             clip_ids=None if self.noise.gain > 0 else tuple(self.dataset.rows[i].clip_id for i in chosen),

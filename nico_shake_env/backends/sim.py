@@ -24,7 +24,7 @@ from ..physics.impacts import extract_impacts
 from ..physics.scene import Scene, build_scene
 from ..physics.shaker import Shaker
 from ..physics.trajectory import plan_shakes
-from ..recording import SAMPLE_RATE, Recording
+from ..recording import SAMPLE_RATE, Recording, segments
 from ..version import SIM_VERSION
 
 __all__ = ["SimBackend"]
@@ -79,7 +79,7 @@ class SimBackend:
         self._background = background
         self._scenes: dict[str, Scene] = {}
         self._state: _Handover | None = None
-        self._renderer = None  # (model, mujoco.Renderer), made on the first render
+        self._renderer = None  # ((model, size), mujoco.Renderer), made on the first render
         self.timings: dict[str, float] = {}  # wall seconds per stage of the last shake (for benchmarks)
 
     @property
@@ -144,7 +144,7 @@ class SimBackend:
             audio += EGO_LEVEL * ego_noise(np.abs(log.elbow_speed[start:]), n, sr, rng)
         if self._background:
             audio += office_background(n, sr, rng, level=BACKGROUND_LEVEL)
-        audio = np.clip(self.noise.mix(audio, rng), -1.0, 1.0)  # the ADC's full scale, as datasets store it
+        audio = np.clip(self.noise.mix(audio, rng, sr), -1.0, 1.0)  # the ADC's full scale, as datasets store it
         self._lap("noise", clock)
         steps = plan.shake_starts - start
         bounds = np.minimum(np.round(steps * dt * sr).astype(int), n)
@@ -152,7 +152,7 @@ class SimBackend:
         return Recording(
             audio=np.ascontiguousarray(audio, dtype=np.float32),
             sample_rate=sr,
-            segments=tuple((int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True)),
+            segments=segments(bounds),
             command=command,
             joints={"l_elbow_y": np.degrees(log.elbow[start:]), "l_wrist_z": np.degrees(log.wrist[start:])},
             joint_times_s=times,
@@ -166,9 +166,9 @@ class SimBackend:
         import mujoco
 
         scene = self._state.shaker.scene
-        if self._renderer is None or self._renderer[0] is not scene.model:
+        if self._renderer is None or self._renderer[0] != (scene.model, size):
             self._close_renderer()
-            self._renderer = (scene.model, mujoco.Renderer(scene.model, size, size))
+            self._renderer = ((scene.model, size), mujoco.Renderer(scene.model, size, size))
         renderer = self._renderer[1]
         camera = mujoco.MjvCamera()
         camera.lookat[:] = (0.03, 0.12, 0.0)

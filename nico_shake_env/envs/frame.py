@@ -13,8 +13,8 @@ FRAME_SIZE = (480, 960)  # height, width; the scene (if any) takes the left half
 
 
 def render_frame(scene: np.ndarray | None, audio: np.ndarray | None, probs: np.ndarray,
-                 labels: Sequence[str]) -> np.ndarray:
-    """uint8 (480, 960, 3). ``scene``: (480, 480, 3) image or None; ``audio``: (n, 2) or None."""
+                 labels: Sequence[str], sample_rate: int = 48_000) -> np.ndarray:
+    """uint8 (480, 960, 3). ``scene``: (480, 480, 3) image or None; ``audio``: (n, 2) at ``sample_rate`` or None."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -28,7 +28,7 @@ def render_frame(scene: np.ndarray | None, audio: np.ndarray | None, probs: np.n
         frames = np.lib.stride_tricks.sliding_window_view(x, 1024)[::256] * np.hanning(1024)
         db = 20 * np.log10(np.abs(np.fft.rfft(frames, axis=1)).T + 1e-9)
         spec_ax.imshow(db, origin="lower", aspect="auto", cmap="magma", vmin=-80, vmax=20,
-                       extent=(0, len(x) / 48000, 0, 24))
+                       extent=(0, len(x) / sample_rate, 0, sample_rate / 2000))
     spec_ax.set_title("last shake, left ear", fontsize=8)
     spec_ax.set_ylabel("kHz", fontsize=7)
     spec_ax.tick_params(labelsize=6)

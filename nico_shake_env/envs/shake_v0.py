@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import itertools
 import math
+import numbers
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -215,8 +216,10 @@ class NicoShakeEnv(gym.Env, EzPickle):
         if self.render_mode != "rgb_array":
             return None
         scene = self.backend.render() if hasattr(self.backend, "render") else None
-        audio = None if self._last is None else self._last.shake(len(self._last.segments) - 1)
-        return render_frame(scene, audio, self._belief.probs, MATERIALS)
+        if self._last is None:
+            return render_frame(scene, None, self._belief.probs, MATERIALS)
+        last = self._last.shake(len(self._last.segments) - 1)
+        return render_frame(scene, last, self._belief.probs, MATERIALS, self._last.sample_rate)
 
     def close(self) -> None:
         self.backend.close()
@@ -295,9 +298,9 @@ def _known_capsule(capsule_id: str):
 
 def _noise_range(noise_gain) -> tuple[float, float]:
     """``g`` or ``(low, high)`` as ``(low, high)``, each in [0, 1]."""
-    if isinstance(noise_gain, int | float):
+    if isinstance(noise_gain, numbers.Real):
         low = high = float(noise_gain)
-    elif isinstance(noise_gain, Sequence) and len(noise_gain) == 2:
+    elif not isinstance(noise_gain, str) and np.ndim(noise_gain) == 1 and len(noise_gain) == 2:
         low, high = (float(g) for g in noise_gain)
     else:
         raise ValueError(f"noise_gain must be a gain or a (low, high) pair, got {noise_gain!r}")
