@@ -255,3 +255,21 @@ def test_handover_split_holds_out_whole_handovers_and_trains_on_every_tested_cap
         assert (len(tr), len(va), len(te)) == (900, 90, 90)
         trained = {capsules[i] for i in tr}
         assert {capsules[i] for i in (*va, *te)} <= trained  # no capsule is judged unheard
+
+
+def test_report_hears_a_dataset_and_refuses_the_cores_own_training_set(tmp_path, capsys):
+    import hashlib
+
+    from classifiers.report import main as report_main
+    from nico_shake_env.record import record
+
+    data = record(tmp_path / "d", protocol="grid", capsules=["coins-2", "sand-2"], shakes=4, handovers=1, seed=4,
+                  progress=False)
+    report = report_main(["--data", str(data), "--shakes", "1,2"])
+    assert report["1"]["n"] == report["2"]["n"] == 16 and 0 <= report["2"]["accuracy"] <= 1
+    assert "| 2 |" in capsys.readouterr().out
+    core = _untrained_core()
+    core.fingerprint = {"data_sha256": hashlib.sha256((data / "manifest.csv").read_bytes()).hexdigest()}
+    core.save(tmp_path / "core.pt")
+    with pytest.raises(SystemExit, match="the dataset the core was trained on"):
+        report_main(["--data", str(data), "--checkpoint", str(tmp_path / "core.pt")])
