@@ -116,6 +116,11 @@ def test_normalized_training_saves_its_statistics_and_the_policy_applies_them(da
         train_main(["--dataset", str(dataset), "--out", str(tmp_path / "x"), "--hyperparams", "n_stepz=3"])
 
 
+def test_the_robot_trains_as_one_env(tmp_path):
+    with pytest.raises(ValueError, match="the real robot is one env"):
+        train_main(["--backend", "nico", "--n-envs", "2", "--out", str(tmp_path)])
+
+
 def test_missing_model_says_how_to_train(tmp_path):
     with pytest.raises(FileNotFoundError, match="train_agent.py"):
         LearnedPolicy(tmp_path / "nope.zip")
