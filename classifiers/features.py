@@ -20,7 +20,7 @@ import numpy as np
 import scipy.fft
 import torch
 
-__all__ = ["FEATURE_CODE_VERSION", "FeatureSettings", "mfcc"]
+__all__ = ["FEATURE_CODE_VERSION", "FeatureSettings", "mel_filters", "mfcc"]
 
 # Bump when the numbers this module computes change for the same settings: checkpoints record it.
 FEATURE_CODE_VERSION = "1"
@@ -113,15 +113,42 @@ class FeatureSettings:
         return cls(n_mfcc=21, level=False)
 
 
+_MEL_LINEAR_HZ = 200.0 / 3  # Slaney's mel scale: linear below 1 kHz, logarithmic above
+_MEL_LOG_HZ = 1000.0
+_MEL_LOG_STEP = np.log(6.4) / 27.0
+
+
+def _hz_to_mel(hz: np.ndarray) -> np.ndarray:
+    hz = np.asarray(hz, dtype=np.float64)
+    log = _MEL_LOG_HZ / _MEL_LINEAR_HZ + np.log(np.maximum(hz, _MEL_LOG_HZ) / _MEL_LOG_HZ) / _MEL_LOG_STEP
+    return np.where(hz >= _MEL_LOG_HZ, log, hz / _MEL_LINEAR_HZ)
+
+
+def _mel_to_hz(mel: np.ndarray) -> np.ndarray:
+    mel = np.asarray(mel, dtype=np.float64)
+    start = _MEL_LOG_HZ / _MEL_LINEAR_HZ
+    return np.where(mel >= start, _MEL_LOG_HZ * np.exp(_MEL_LOG_STEP * (mel - start)), _MEL_LINEAR_HZ * mel)
+
+
+def mel_filters(sample_rate: int, n_fft: int, n_mels: int, fmin: float = 0.0,
+                fmax: float | None = None) -> np.ndarray:
+    """Slaney-normalised triangular mel filters, (n_mels, 1 + n_fft // 2) float64: ``librosa.filters.mel``'s
+    defaults, without importing librosa (and numba) at run time, about 110 MiB per process."""
+    fmax = sample_rate / 2 if fmax is None else fmax
+    bins = np.fft.rfftfreq(n_fft, 1.0 / sample_rate)
+    edges = _mel_to_hz(np.linspace(_hz_to_mel(fmin), _hz_to_mel(fmax), n_mels + 2))
+    widths = np.diff(edges)
+    ramps = edges[:, None] - bins[None, :]
+    rising, falling = -ramps[:-2] / widths[:-1, None], ramps[2:] / widths[1:, None]
+    weights = np.maximum(0.0, np.minimum(rising, falling))
+    return weights * (2.0 / (edges[2:] - edges[:-2]))[:, None]
+
+
 @lru_cache(maxsize=32)
 def _matrices(settings: FeatureSettings) -> tuple[np.ndarray, torch.Tensor, torch.Tensor]:
-    import librosa  # the filter bank only; imported lazily (slow import)
-
     n_fft = settings.n_fft
     window = (0.5 - 0.5 * np.cos(2 * np.pi * np.arange(n_fft) / n_fft)).astype(np.float64)  # periodic Hann
-    mel = librosa.filters.mel(
-        sr=settings.sample_rate, n_fft=n_fft, n_mels=settings.n_mels, fmin=settings.fmin, fmax=settings.fmax,
-    ).astype(np.float64)
+    mel = mel_filters(settings.sample_rate, n_fft, settings.n_mels, settings.fmin, settings.fmax)
     dct = scipy.fft.dct(np.eye(settings.n_mels), type=2, norm="ortho", axis=0)[: settings.n_mfcc]
     # The two products run in torch: numpy's multi-threaded OpenBLAS is 10-50x slower at these small sizes on a
     # loaded machine, while torch's kernels stay single-pass.

@@ -60,6 +60,18 @@ def test_mfcc_matches_librosa(n_mfcc):
     np.testing.assert_allclose(ours, ref, atol=2e-3, rtol=1e-5)
 
 
+@pytest.mark.parametrize(("sample_rate", "n_fft", "n_mels", "fmin", "fmax"),
+                         [(48_000, 1440, 40, 0.0, None), (44_100, 1323, 64, 50.0, 16_000.0),
+                          (16_000, 480, 40, 0.0, None)])
+def test_mel_filters_match_librosa(sample_rate, n_fft, n_mels, fmin, fmax):
+    import librosa
+
+    from classifiers.features import mel_filters
+
+    ref = librosa.filters.mel(sr=sample_rate, n_fft=n_fft, n_mels=n_mels, fmin=fmin, fmax=fmax, dtype=np.float64)
+    np.testing.assert_allclose(mel_filters(sample_rate, n_fft, n_mels, fmin, fmax), ref, rtol=1e-9, atol=1e-12)
+
+
 def test_feature_options():
     audio = _noise_clip()
     both = mfcc(audio, FeatureSettings(channels="both", level=True))
