@@ -220,6 +220,7 @@ def main(argv: list[str] | None = None) -> dict:
         result, runs = run_benchmark(env, plan, model=args.model)
         env.close()
         result["noise_gain"] = gain
+        result["env_kwargs"] = trained_with  # the agent's rules every policy played by (its config.json)
         result["verdict"] = verdict(result["policies"])
         out = args.out if gain == 0 else args.out / f"g{gain:g}"
         out.mkdir(parents=True, exist_ok=True)

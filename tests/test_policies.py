@@ -89,6 +89,7 @@ def test_tiny_ppo_beats_random_and_is_benchmarked(dataset, tmp_path):
     assert result["policies"]["learned"]["kind"] == "learned" and "on_or_above_threshold_curve" in result["verdict"]
     fixed = sorted(int(name.split("-")[1]) for name in result["policies"] if name.startswith("fixed-"))
     assert fixed == list(range(1, 7))  # the benchmark plays by the agent's rules: its shake budget of 6
+    assert result["env_kwargs"]["shake_budget"] == 6
     assert (tmp_path / "bench" / "learned_actions.png").is_file()
 
 
