@@ -75,11 +75,11 @@ def test_benchmark_writes_the_fields_and_uses_one_schedule(dataset, tmp_path):
 def test_tiny_ppo_beats_random_and_is_benchmarked(dataset, tmp_path):
     model = train_main(["--dataset", str(dataset), "--timesteps", "3000", "--n-envs", "2", "--out", str(tmp_path),
                         "--eval-freq", "1500", "--no-progress",
-                        "--env-kwargs", f"capsules={list(CAPS)!r}", "shake_budget=6"])
+                        "--env-kwargs", f"capsules={list(CAPS)!r}", "shake_budget=6", "cost_per_second=0.05"])
     config = json.loads((tmp_path / "config.json").read_text())
     assert config["algo"] == "ppo" and config["timesteps"] == 3000 and config["env_kwargs"]["capsules"] == list(CAPS)
     assert (tmp_path / "learning_curve.png").is_file() and list((tmp_path / "tb").iterdir())
-    env = _env(dataset)
+    env = _env(dataset, shake_budget=6, cost_per_second=0.05)  # the setting it trained in
     plan = schedule(CAPS, 10, seed=500)
     learned = np.mean([e.ret for e in rollout(LearnedPolicy(model), env, plan)])
     randoms = np.mean([e.ret for e in rollout(RandomPolicy(env, seed=0), env, plan)])

@@ -14,7 +14,6 @@ from pathlib import Path
 import numpy as np
 import soundfile as sf
 from scipy import fft as sfft
-from scipy import signal as sps
 
 from ..recording import SAMPLE_RATE  # of the shipped noise clips and of NoiseBank's output
 
@@ -108,6 +107,7 @@ def _click(sample_rate: int, rng: np.random.Generator, *, freq_hz: float, tau_s:
 
 def _thud(sample_rate: int, rng: np.random.Generator, *, freq_hz: float, tau_s: float) -> np.ndarray:
     """Low impact (footstep, door): damped low sine plus low-passed noise, peak ~1."""
+    from scipy import signal as sps  # here, not at import: the replay path needs none of it
     n = int(6 * tau_s * sample_rate) + 1
     t = np.arange(n) / sample_rate
     noise = sps.lfilter([0.05], [1, -0.95], rng.standard_normal(n))
@@ -284,6 +284,7 @@ def traffic_noise(n_samples: int, sample_rate: int, rng: np.random.Generator) ->
 
 def _voice(n_samples: int, sample_rate: int, rng: np.random.Generator) -> np.ndarray:
     """One speech-like voice (n,): glottal sawtooth + breath through moving formants, 3.5-5 Hz syllables."""
+    from scipy import signal as sps  # here, not at import: the replay path needs none of it
     t = np.arange(n_samples) / sample_rate
     f0 = rng.uniform(90, 230) * (1 + 0.12 * _slow_lfo(n_samples, sample_rate, rng, rate_hz=3.0))
     source = sps.sawtooth(2 * np.pi * np.cumsum(f0) / sample_rate) + 0.3 * rng.standard_normal(n_samples)
@@ -461,6 +462,7 @@ class ExternalNoise:
 
 def _load_clip(path: Path) -> np.ndarray:
     """Read one clip as (n, 2) float32 at 48 kHz; errors name the file."""
+    from scipy import signal as sps  # here, not at import: the replay path needs none of it
     try:
         data, rate = sf.read(path, dtype="float32", always_2d=True)
     except Exception as exc:  # soundfile raises several types (LibsndfileError, RuntimeError, ...)

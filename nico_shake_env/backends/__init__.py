@@ -4,13 +4,17 @@ Each has ``load(capsule, rng=None)``, ``shake(command) -> Recording`` and ``clos
 """
 
 from .replay import ReplayBackend
-from .sim import SimBackend
 
 __all__ = ["NicoBackend", "ReplayBackend", "SimBackend"]
 
 
 def __getattr__(name: str):
-    # The robot backend imports pypot and sounddevice: only when it is asked for.
+    # Imported when asked for: the simulator brings MuJoCo and the synthesis (about 100 MiB that a replay
+    # process does not need), the robot pypot and sounddevice.
+    if name == "SimBackend":
+        from .sim import SimBackend
+
+        return SimBackend
     if name == "NicoBackend":
         from .nico import NicoBackend
 
