@@ -35,10 +35,23 @@ __all__ = ["AGENT_DATA", "ensure_dataset", "main", "train"]
 
 
 def ensure_dataset(path: Path, seed: int, *, handovers: int, workers: int = 2) -> Path:
-    """Record the grid-protocol dataset ``path`` from the simulator unless it is complete already."""
+    """Record the grid-protocol dataset ``path`` from the simulator unless it is complete already.
+
+    The recorder runs in a child process, so the process that trains or benchmarks on the replayed clips never
+    loads the simulator (MuJoCo and the synthesis, about 70 MiB of its 1.5 GiB budget).
+    """
+    import multiprocessing
+
     from nico_shake_env.record import record
 
-    return record(path, protocol="grid", shakes=18, handovers=handovers, seed=seed, workers=workers)
+    child = multiprocessing.get_context("spawn").Process(
+        target=record, args=(path,), kwargs={"protocol": "grid", "shakes": 18, "handovers": handovers, "seed": seed,
+                                             "workers": workers}, name="nico-shake-recorder")
+    child.start()
+    child.join()
+    if child.exitcode != 0:
+        raise RuntimeError(f"recording {path} failed (exit code {child.exitcode}); the recorder's error is above")
+    return Path(path)
 
 
 def _hyperparams(algo: str) -> dict:
