@@ -27,7 +27,7 @@ from .rollout import Episode, rollout, schedule
 from .rules import FixedPolicy, RandomPolicy, ThresholdPolicy, VotePolicy
 from .training import BENCHMARK_DATA_SEED, REPO, ensure_dataset
 
-__all__ = ["THRESHOLDS", "main", "run_benchmark", "summarise"]
+__all__ = ["THRESHOLDS", "agent_env_kwargs", "main", "run_benchmark", "summarise"]
 
 BENCHMARK_DATA = REPO / "data" / "benchmark"
 BENCHMARK_HANDOVERS = 4  # 2 clips per movement each: 8 per (capsule, movement), so fixed-8 hears no clip twice
@@ -172,7 +172,7 @@ def plots(result: dict, runs: dict[str, list[Episode]], out: Path) -> None:
             plt.close(fig)
 
 
-def _agent_env_kwargs(model: Path | None) -> dict:
+def agent_env_kwargs(model: Path | None) -> dict:
     """The env arguments the agent was trained with (its ``config.json``), except where its data came from:
     the benchmark plays every policy by the rules the agent learned."""
     config = None if model is None else Path(model).parent / "config.json"
@@ -210,7 +210,7 @@ def main(argv: list[str] | None = None) -> dict:
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     data = args.dataset or ensure_dataset(BENCHMARK_DATA, BENCHMARK_DATA_SEED, handovers=BENCHMARK_HANDOVERS)
-    trained_with = _agent_env_kwargs(args.model)
+    trained_with = agent_env_kwargs(args.model)
     results = {}
     for gain in (float(g) for g in args.noise_gains.split(",")):
         env = gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=str(data), noise_gain=gain,
