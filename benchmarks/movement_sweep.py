@@ -4,8 +4,8 @@
 
 ``evaluate.py``'s baselines shake with the paper's movement (0 degrees, 1 Hz). This plays the same
 baselines with each (angle, frequency) of the grid on the benchmark's schedule, so a learned policy can be
-read against the best single movement too. Prints a Markdown table: accuracy (and mean shakes for the
-threshold rule) per movement; with ``--model``, the learned policy's row on the same schedule.
+read against the best single movement too. Prints a Markdown table per movement: accuracy / mean return
+(and mean shakes for the threshold rule); with ``--model``, the learned policy's on the same schedule.
 """
 
 from __future__ import annotations
@@ -43,23 +43,22 @@ def main(argv: list[str] | None = None) -> list[dict]:
     for angle, freq in moves:
         command = ShakeCommand(angle, freq, 1)
         row = {"angle_deg": angle, "frequency_hz": freq}
-        for n in FIXED_N:
-            row[f"fixed-{n}"] = summarise("fixed", rollout(FixedPolicy(env, n, command), env, plan))["accuracy"]
-        for tau in THRESHOLDS:
-            r = summarise("threshold", rollout(ThresholdPolicy(env, tau, command), env, plan))
-            row[f"threshold-{tau:g}"] = (r["accuracy"], r["mean_shakes"])
+        for policy in [FixedPolicy(env, n, command) for n in FIXED_N] + [ThresholdPolicy(env, t, command)
+                                                                        for t in THRESHOLDS]:
+            row[policy.name] = summarise(policy.kind, rollout(policy, env, plan))
         rows.append(row)
-    head = [f"fixed-{n}" for n in FIXED_N] + [f"threshold-{t:g} (shakes)" for t in THRESHOLDS]
-    print("| movement | " + " | ".join(head) + " |\n|" + "---|" * (len(head) + 1))
+    names = [f"fixed-{n}" for n in FIXED_N] + [f"threshold-{t:g}" for t in THRESHOLDS]
+    print("| movement | " + " | ".join(names) + " |\n|" + "---|" * (len(names) + 1))
     for row in rows:
-        cells = [f"{row[f'fixed-{n}']:.3f}" for n in FIXED_N]
-        cells += [f"{row[f'threshold-{t:g}'][0]:.3f} ({row[f'threshold-{t:g}'][1]:.2f})" for t in THRESHOLDS]
+        cells = [f"{row[k]['accuracy']:.3f} / {row[k]['mean_return']:.2f}"
+                 + (f" ({row[k]['mean_shakes']:.2f})" if k.startswith("threshold") else "") for k in names]
         print(f"| {row['angle_deg']:g} deg, {row['frequency_hz']:g} Hz | " + " | ".join(cells) + " |")
     if args.model is not None:
         policy = LearnedPolicy(args.model)
         policy.check_spaces(env)
         learned = summarise("learned", rollout(policy, env, plan))
-        print(f"\nlearned: accuracy {learned['accuracy']:.3f} at {learned['mean_shakes']:.2f} shakes")
+        print(f"\nlearned: accuracy {learned['accuracy']:.3f}, mean return {learned['mean_return']:.3f}, "
+              f"{learned['mean_shakes']:.2f} shakes")
         rows.append({"learned": learned})
     env.close()
     return rows
