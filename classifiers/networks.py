@@ -76,6 +76,12 @@ def _last_output(rnn_out: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
     return rnn_out.gather(1, idx).squeeze(1)
 
 
+def _two_layers(cell: str, n_features: int, hidden: tuple[int, int]) -> nn.ModuleList:
+    """Two stacked recurrent layers of ``cell``: F -> hidden[0] -> hidden[1]."""
+    rnn = CELLS[cell]
+    return nn.ModuleList([rnn(n_features, hidden[0], batch_first=True), rnn(hidden[0], hidden[1], batch_first=True)])
+
+
 def _run_packed(rnns: nn.ModuleList, x: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
     """Stacked recurrent layers over padded input: (B, T, F) -> last valid output (B, H)."""
     packed = pack_padded_sequence(x, lengths.cpu(), batch_first=True, enforce_sorted=False)
@@ -101,10 +107,8 @@ class PaperNet(nn.Module):
     def __init__(self, n_features: int, hidden: tuple[int, int], n_out: int, cell: str = "gru") -> None:
         super().__init__()
         self.config = {"n_features": n_features, "hidden": list(hidden), "n_out": n_out, "cell": cell}
-        rnn = CELLS[cell]
         self.norm = Standardizer(n_features)
-        self.rnns = nn.ModuleList([rnn(n_features, hidden[0], batch_first=True),
-                                   rnn(hidden[0], hidden[1], batch_first=True)])
+        self.rnns = _two_layers(cell, n_features, hidden)
         self.head = nn.Linear(hidden[1], n_out)
         self.scale = _WeightScale()
 
@@ -170,10 +174,8 @@ class SharedTrunkNet(nn.Module):
                  cell: str = "gru") -> None:
         super().__init__()
         self.config = {"n_features": n_features, "hidden": list(hidden), "n_classes": n_classes, "cell": cell}
-        rnn = CELLS[cell]
         self.norm = Standardizer(n_features)
-        self.rnns = nn.ModuleList([rnn(n_features, hidden[0], batch_first=True),
-                                   rnn(hidden[0], hidden[1], batch_first=True)])
+        self.rnns = _two_layers(cell, n_features, hidden)
         self.heads = _Heads(hidden[1], n_classes)
         self.scale = _WeightScale()
 
