@@ -176,7 +176,7 @@ def train(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     params = {**_hyperparams(algo), **(hyperparams or {})}
-    _algo_kwargs(algo, params)  # an unknown hyperparameter fails now, before any data is recorded
+    algo_kwargs = _algo_kwargs(algo, params)  # an unknown hyperparameter fails now, before any data is recorded
     yml_kwargs = params.pop("env_kwargs", None) or {}
     kwargs = {**yml_kwargs, **(env_kwargs or {}), "backend": backend}
     if backend == "replay":
@@ -201,7 +201,7 @@ def train(
     if normalize is not None:
         env = VecNormalize(env, gamma=params.get("gamma", 0.99), **normalize)
     model = algo_class(algo)(policy, env, seed=seed, device="cpu",
-                             tensorboard_log=str(out / "tb"), verbose=0, **_algo_kwargs(algo, params))
+                             tensorboard_log=str(out / "tb"), verbose=0, **algo_kwargs)
     callbacks = [CheckpointCallback(max(50_000 // n_envs, 1), str(out / "checkpoints"), name_prefix="model")]
     evaluation = None
     if not robot:  # evaluating on the robot would need a second robot
