@@ -17,7 +17,6 @@ from .networks import build_network, network_kind
 __all__ = [
     "CHECKPOINT_FORMAT",
     "CheckpointMismatchError",
-    "dataset_sim_version",
     "fingerprint",
     "load_checkpoint",
     "load_network",
@@ -41,15 +40,6 @@ def sim_version() -> str:
     import nico_shake_env
 
     return str(getattr(nico_shake_env, "SIM_VERSION", "0"))
-
-
-def dataset_sim_version(info: dict) -> str | None:
-    """The simulator version a dataset's ``dataset.json`` says it was recorded with; None for robot or
-    imported audio."""
-    if info.get("backend") != "sim":
-        return None
-    version = info.get("backend_settings", {}).get("sim_version")
-    return None if version is None else str(version)
 
 
 def fingerprint(data_sha256: str | None = None, sim: str | None = None) -> dict:

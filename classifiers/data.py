@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -48,7 +47,7 @@ def load_clips(path: str | Path, labels: tuple[str, ...] | None = None) -> Loade
             audio = np.repeat(audio, 2, axis=1)
         clips.append(Clip(audio, labels.index(row.material), float(row.weight_g), str(row.group)))
         capsules.append(row.capsule_id)
-    sha = hashlib.sha256((Path(path) / "manifest.csv").read_bytes()).hexdigest()
+    sha = ds.manifest_sha256
     rates = {r.sample_rate for r in ds.rows}
     if len(rates) > 1:
         raise ValueError(f"{path}: clips at several sample rates {sorted(rates)}")

@@ -24,8 +24,9 @@ import numpy as np
 import torch
 
 from nico_shake_env.capsules import MATERIALS
+from nico_shake_env.dataset import recorded_sim_version
 
-from .checkpoint import dataset_sim_version, sim_version
+from .checkpoint import sim_version
 from .data import load_clips
 from .features import FeatureSettings
 from .sensing import DEFAULT_CHECKPOINT, SensingCore
@@ -58,7 +59,7 @@ def main(argv: list[str] | None = None) -> dict:
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
     data = load_clips(args.data, labels=MATERIALS)
-    recorded = dataset_sim_version(data.info)
+    recorded = recorded_sim_version(data.info)
     if recorded is not None and recorded != sim_version():
         raise SystemExit(f"{args.data} was recorded with simulator version {recorded}, this simulator is "
                          f"{sim_version()}: re-record it (python -m nico_shake_env.record ...)")

@@ -12,7 +12,6 @@ movements per material (``learned_actions.png``); with ``--noise-gains`` one set
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import math
 from collections import Counter
@@ -189,7 +188,7 @@ def _check_benchmark_data(env, data: Path) -> None:
         raise SystemExit(f"{data} holds only {fresh} clips of some capsule's movement, fewer than the shake budget "
                          f"({env.shake_budget}): a fixed policy would hear clips twice; record more hand-overs")
     trained_on = (getattr(env.sensing, "fingerprint", None) or {}).get("data_sha256")
-    if trained_on is not None and trained_on == hashlib.sha256((Path(data) / "manifest.csv").read_bytes()).hexdigest():
+    if trained_on is not None and trained_on == env.backend.dataset.manifest_sha256:
         raise SystemExit(f"{data} is the dataset the sensing core was trained on: benchmark on other clips")
 
 

@@ -74,8 +74,7 @@ class ReplayBackend:
     @property
     def sim_version(self) -> str | None:
         """The simulator version the dataset was recorded with (None for robot or imported audio)."""
-        version = self.dataset.info.get("backend_settings", {}).get("sim_version")
-        return None if version is None else str(version)
+        return self.dataset.sim_version
 
     def repetitions(self) -> int:
         """The fewest clips any capsule holds of one movement: how many shakes of one command stay fresh."""

@@ -7,10 +7,12 @@ for the whole set (format version, backend and its settings, seed, protocol, the
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass, fields
+from pathlib import Path
 
-__all__ = ["FORMAT_VERSION", "MANIFEST_COLUMNS", "ClipRow", "DatasetError"]
+__all__ = ["FORMAT_VERSION", "MANIFEST_COLUMNS", "ClipRow", "DatasetError", "recorded_sim_version", "sha256_of"]
 
 FORMAT_VERSION = 1
 MANIFEST_COLUMNS: tuple[str, ...] = (
@@ -21,6 +23,19 @@ MANIFEST_COLUMNS: tuple[str, ...] = (
 
 class DatasetError(ValueError):
     """A dataset that is not what it says: the message names the file, the row and the field."""
+
+
+def sha256_of(path: str | Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def recorded_sim_version(info: dict) -> str | None:
+    """The simulator version a ``dataset.json`` says its clips were recorded with; None for robot or imported
+    audio."""
+    if info.get("backend") != "sim":
+        return None
+    version = info.get("backend_settings", {}).get("sim_version")
+    return None if version is None else str(version)
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import soundfile as sf
 
-from .format import FORMAT_VERSION, MANIFEST_COLUMNS, ClipRow, DatasetError
+from .format import FORMAT_VERSION, MANIFEST_COLUMNS, ClipRow, DatasetError, recorded_sim_version, sha256_of
 
 __all__ = ["Dataset", "open_dataset"]
 
@@ -68,6 +68,16 @@ class Dataset:
                 seen[row.clip_id] = line
                 self.rows.append(row)
         self._line = {row.clip_id: seen[row.clip_id] for row in self.rows}
+
+    @property
+    def manifest_sha256(self) -> str:
+        """sha256 of ``manifest.csv``: what a sensing core's fingerprint names as its training data."""
+        return sha256_of(self.root / "manifest.csv")
+
+    @property
+    def sim_version(self) -> str | None:
+        """The simulator version the clips were recorded with; None for robot or imported audio."""
+        return recorded_sim_version(self.info)
 
     def __len__(self) -> int:
         return len(self.rows)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import hashlib
 import json
 import os
 from pathlib import Path
@@ -11,15 +10,11 @@ from pathlib import Path
 import numpy as np
 import soundfile as sf
 
-from .format import FORMAT_VERSION, MANIFEST_COLUMNS, ClipRow, DatasetError
+from .format import FORMAT_VERSION, MANIFEST_COLUMNS, ClipRow, DatasetError, sha256_of
 
-__all__ = ["DatasetWriter", "sha256_of"]
+__all__ = ["DatasetWriter"]
 
 SUBTYPES = {"flac": "PCM_24", "wav": "FLOAT"}
-
-
-def sha256_of(path: Path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 class DatasetWriter:
