@@ -28,6 +28,7 @@ from tqdm import tqdm
 from .capsules import CAPSULES, MATERIALS, get_capsule
 from .commands import DEFAULT_ANGLES_DEG, DEFAULT_FREQUENCIES_HZ, ShakeCommand
 from .dataset import DatasetWriter
+from .recording import loudest_window
 
 __all__ = ["PAPER_CLIP_S", "Episode", "main", "plan_episodes", "record"]
 
@@ -59,15 +60,6 @@ def plan_episodes(protocol: str, capsule_ids: Sequence[str], *, shakes: int | No
     else:
         raise ValueError(f"unknown protocol {protocol!r}; choose 'paper' or 'grid'")
     return [Episode(cid, h, commands) for cid in capsule_ids for h in range(handovers)]
-
-
-def loudest_window(audio: np.ndarray, n: int) -> np.ndarray:
-    """The ``n`` consecutive samples of ``audio`` (samples, channels) with the most energy."""
-    if len(audio) <= n:
-        return audio
-    energy = np.concatenate([[0.0], np.cumsum((audio.astype(np.float64) ** 2).sum(axis=1))])
-    start = int(np.argmax(energy[n:] - energy[:-n]))
-    return audio[start : start + n]
 
 
 _BACKEND = None  # one backend per worker process, reused across episodes

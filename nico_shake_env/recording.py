@@ -8,9 +8,21 @@ import numpy as np
 
 from .commands import ShakeCommand
 
-__all__ = ["SAMPLE_RATE", "Recording", "segments"]
+__all__ = ["SAMPLE_RATE", "Recording", "loudest_window", "segments"]
 
 SAMPLE_RATE = 48_000  # the paper: 48 kHz stereo from the two ear microphones
+
+
+def loudest_window(audio: np.ndarray, n: int) -> np.ndarray:
+    """The ``n`` consecutive samples of ``audio`` [shape=(samples, channels)] with the most energy.
+
+    All of it when it holds ``n`` samples or fewer. How the paper's protocol trims a shake to 625 ms.
+    """
+    if len(audio) <= n:
+        return audio
+    energy = np.concatenate([[0.0], np.cumsum(np.square(audio, dtype=np.float64).sum(axis=1))])
+    start = int(np.argmax(energy[n:] - energy[:-n]))
+    return audio[start : start + n]
 
 
 def segments(bounds) -> tuple[tuple[int, int], ...]:
