@@ -11,7 +11,10 @@ __all__ = [
     "DEFAULT_ANGLES_DEG",
     "DEFAULT_COUNTS",
     "DEFAULT_FREQUENCIES_HZ",
+    "DUTY",
     "FREQUENCY_RANGE_HZ",
+    "MX64_NO_LOAD_SPEED_RAD_S",
+    "WRIST_SPEED_RAD_S",
     "ShakeCommand",
 ]
 
@@ -23,6 +26,11 @@ ANGLE_RANGE_DEG = (0.0, 90.0)
 # what it holds under the forearm's load before its torque falls off.
 FREQUENCY_RANGE_HZ = (0.5, 2.0)
 COUNT_RANGE = (1, 8)
+
+# How the arm moves, on the robot and in the simulator alike.
+MX64_NO_LOAD_SPEED_RAD_S = 6.6  # Robotis MX-64 e-manual: 63 rpm (6.597 rad/s) no-load at 12 V, which it rounds to 6.6
+DUTY = 0.5  # the elbow moves for half of each stroke's time, as in NICO's demo (0.3 of full speed at ~1 Hz)
+WRIST_SPEED_RAD_S = 4.0  # the wrist's tilt between movements
 
 DEFAULT_ANGLES_DEG = (0.0, 45.0, 90.0)
 DEFAULT_FREQUENCIES_HZ = (0.75, 1.0, 1.5)

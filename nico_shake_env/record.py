@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from .backends import make_backend
 from .capsules import CAPSULES, MATERIALS, get_capsule
 from .commands import DEFAULT_ANGLES_DEG, DEFAULT_FREQUENCIES_HZ, ShakeCommand
 from .dataset import DatasetWriter
@@ -33,7 +34,7 @@ from .recording import loudest_window
 __all__ = ["PAPER_CLIP_S", "Episode", "main", "plan_episodes", "record"]
 
 PAPER_CLIP_S = 0.625  # the paper: each signal trimmed to 625 ms
-BACKENDS = ("sim", "nico")
+BACKENDS = ("sim", "nico")  # the backends that make new audio (replay only plays what is recorded)
 
 
 @dataclass(frozen=True)
@@ -65,22 +66,12 @@ def plan_episodes(protocol: str, capsule_ids: Sequence[str], *, shakes: int | No
 _BACKEND = None  # one backend per worker process, reused across episodes
 
 
-def _make_backend(name: str, options: dict):
-    if name == "sim":
-        from .backends import SimBackend
-
-        return SimBackend(**options)
-    from .backends.nico import NicoBackend
-
-    return NicoBackend(**options)
-
-
 def _run_episode(job: tuple[str, dict, Episode, int, float | None]) -> list[tuple[int, np.ndarray]]:
     """Shake one episode: [(shake_index, audio (samples, 2))], clips trimmed to ``clip_s`` if given."""
     global _BACKEND
     backend_name, options, episode, seed, clip_s = job
     if _BACKEND is None:
-        _BACKEND = _make_backend(backend_name, options)
+        _BACKEND = make_backend(backend_name, **options)
     capsule_index = next(i for i, c in enumerate(CAPSULES) if c.id == episode.capsule_id)
     _BACKEND.load(episode.capsule_id, rng=np.random.default_rng([seed, capsule_index, episode.handover]))
     clips = []
@@ -119,7 +110,7 @@ def record(
     capsule_ids = [get_capsule(c).id for c in (capsules or [c.id for c in CAPSULES])]
     episodes = plan_episodes(protocol, capsule_ids, shakes=shakes, handovers=handovers)
     clip_s = PAPER_CLIP_S if protocol == "paper" else None
-    _BACKEND = settings = _make_backend(backend, options)  # this process's backend; workers make their own
+    _BACKEND = settings = make_backend(backend, **options)  # this process's backend; workers make their own
     writer = DatasetWriter(out, {
         "backend": backend,
         "backend_settings": settings.settings,
@@ -175,12 +166,14 @@ def main(argv: list[str] | None = None) -> Path:
     parser.add_argument("--no-progress", action="store_true")
     parser.add_argument("--dummy-io", action="store_true", help="nico: the dry run, pypot's dummy controller")
     parser.add_argument("--audio-file", type=Path, default=None, help="nico: ears fed from this file (dry run)")
+    parser.add_argument("--operator", default="console", choices=("console", "none"),
+                        help="nico: who is asked to hand each capsule over (none: nobody, for the dry run)")
     args = parser.parse_args(argv)
     options = {}
     if args.backend == "nico":
-        options = {"dummy_io": args.dummy_io, "audio_file": args.audio_file}
-    elif args.dummy_io or args.audio_file:
-        parser.error("--dummy-io and --audio-file are for --backend nico")
+        options = {"dummy_io": args.dummy_io, "audio_file": args.audio_file, "operator": args.operator}
+    elif args.dummy_io or args.audio_file or args.operator != "console":
+        parser.error("--dummy-io, --audio-file and --operator are for --backend nico")
     out = record(args.out, backend=args.backend, protocol=args.protocol,
                  capsules=args.capsules.split(",") if args.capsules else None, shakes=args.shakes,
                  handovers=args.handovers, seed=args.seed, workers=args.workers, progress=not args.no_progress,

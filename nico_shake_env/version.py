@@ -14,7 +14,7 @@ def check_same_simulator(trained: str | None, heard: str | None, *, what: str) -
     ``what`` names the audio in the message, e.g. ``"the replay dataset data/benchmark"``.
     """
     if trained is not None and heard is not None and str(trained) != str(heard):
-        raise ValueError(f"simulator versions differ: the sensing core was trained on version {trained}, "
+        raise ValueError(f"simulator versions differ: the sensing core was trained on simulator version {trained}, "
                          f"{what} is from version {heard}; retrain the core "
                          "(python -m classifiers.train_default --data DIR --out PT) or re-record the data "
                          "(python -m nico_shake_env.record ...)")

@@ -6,17 +6,12 @@ import numpy as np
 import pytest
 import soundfile as sf
 
+from nico_shake_env.audio.ambient import ego_noise, office_background
 from nico_shake_env.audio.binaural import HrirBank, head_direction, spatialize
-from nico_shake_env.audio.noise import (
-    MX64_NO_LOAD_SPEED,
-    NOISE_CLIPS,
-    SILENT_REFERENCE_RMS,
-    NoiseBank,
-    ego_noise,
-    mix_external,
-    office_background,
-)
+from nico_shake_env.audio.mixing import SILENT_REFERENCE_RMS, NoiseBank, mix_external
+from nico_shake_env.audio.noise_clips import NOISE_CLIPS
 from nico_shake_env.audio.room import RoomBank, add_room
+from nico_shake_env.commands import MX64_NO_LOAD_SPEED_RAD_S
 
 SR = 48_000
 
@@ -112,10 +107,10 @@ def test_room_bank_shapes():
 
 def test_ego_noise_follows_speed():
     level = {s: rms(ego_noise(np.full(5, s), SR // 2, SR, np.random.default_rng(1)))[0]
-             for s in (0.0, 0.5, 6.0, MX64_NO_LOAD_SPEED)}
+             for s in (0.0, 0.5, 6.0, MX64_NO_LOAD_SPEED_RAD_S)}
     assert level[6.0] > 20 * level[0.5]
     assert level[0.0] < 0.02  # holding hum only, -40 dB
-    assert level[MX64_NO_LOAD_SPEED] == pytest.approx(1.0, rel=0.05)
+    assert level[MX64_NO_LOAD_SPEED_RAD_S] == pytest.approx(1.0, rel=0.05)
     y = ego_noise(np.full(5, 3.0), SR // 4, SR, np.random.default_rng(1), level=0.5)
     assert y.shape == (SR // 4, 2) and y.dtype == np.float32
     assert 0.5 < ild_db(y) < 3.0  # nearly diotic

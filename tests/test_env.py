@@ -137,10 +137,76 @@ def test_bad_input(dataset):
         env.reset(options={"capsule": "gravel-1"})
     with pytest.raises(ValueError, match="valid: sim, replay, nico"):
         gym.make("nico_shake_env:NicoShake-v0", backend="moon")
-    with pytest.raises(ValueError, match="needs dataset"):
+    with pytest.raises(ValueError, match="needs a dataset folder"):
         gym.make("nico_shake_env:NicoShake-v0", backend="replay")
-    with pytest.raises(ValueError, match="not in the replay dataset"):
+    with pytest.raises(ValueError, match=r"capsules \['gravel-1'\] are not among the replay backend's"):
         gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=dataset, capsules=["gravel-1"])
+    with pytest.raises(ValueError, match="at least one capsule"):
+        gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=dataset, capsules=[])
+    with pytest.raises(ValueError, match="cost_per_second must be at least 0"):
+        _make("replay", dataset, cost_per_second=-1)
+    with pytest.raises(ValueError, match="dataset is for backend='replay'"):
+        gym.make("nico_shake_env:NicoShake-v0", backend="sim", dataset=dataset)
+    with pytest.raises(TypeError, match="backend must be a name"):
+        gym.make("nico_shake_env:NicoShake-v0", backend=object())
+    with pytest.raises(FileNotFoundError, match="python -m jobs.data"):
+        gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=dataset / "not-recorded")
+
+
+def test_every_backend_keeps_the_backend_contract(dataset):
+    from nico_shake_env.backends import Backend, make_backend
+
+    for name, kwargs in (("sim", {}), ("replay", {"dataset_dir": dataset})):
+        backend = make_backend(name, **kwargs)
+        assert isinstance(backend, Backend) and backend.name == name
+        assert backend.sim_version == nico_shake_env.SIM_VERSION and set(CAPS) <= set(backend.capsule_ids)
+        backend.close()
+
+
+def test_env_spec_makes_the_env_again(dataset):
+    env = _make("replay", dataset, noise_gain=0.05)
+    again = gym.make(env.spec)
+    assert again.unwrapped.capsule_ids == CAPS and again.unwrapped.noise_range == (0.05, 0.05)
+    assert _same(_rollout(env, 4, [1, 0]), _rollout(again, 4, [1, 0]))
+
+
+@pytest.fixture(scope="module")
+def paper_dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper")
+    record(out, protocol="paper", capsules=["rice-1"], shakes=2, handovers=1, seed=5, progress=False)
+    return out
+
+
+def test_a_replay_env_refuses_a_grid_its_dataset_cannot_serve(paper_dataset):
+    with pytest.raises(ValueError, match=r"cannot serve .*\(45.0, 0.75\).* it holds \[\(0.0, 1.0\), \(90.0, 1.0\)\]"):
+        gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=paper_dataset)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        for _ in "ab":  # warned once, not once per env
+            gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=paper_dataset, angles=(0, 90),
+                     frequencies=(0.75, 1.0))
+    neighbour = [str(w.message) for w in caught if "nearest recorded" in str(w.message)]
+    assert len(neighbour) == 1 and "(0.0, 0.75) by (0.0, 1.0)" in neighbour[0], neighbour
+    env = gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=paper_dataset, angles=(0, 90),
+                   frequencies=(1.0,))
+    env.reset(seed=0)
+    assert env.step(1)[4]["shakes"] == 1
+
+
+def test_a_dataset_re_recorded_in_its_folder_is_not_served_stale(tmp_path):
+    from nico_shake_env.backends import ReplayBackend
+
+    def first_clip(seed):
+        record(tmp_path, protocol="paper", capsules=["rice-1"], shakes=1, handovers=1, seed=seed, progress=False)
+        replay = ReplayBackend(tmp_path)
+        replay.load("rice-1", rng=np.random.default_rng(0))
+        return replay.shake(ShakeCommand(0.0, 1.0, 1)).audio
+
+    old = first_clip(1)
+    import shutil
+
+    shutil.rmtree(tmp_path)
+    assert not np.array_equal(old, first_clip(2))
 
 
 def test_missing_checkpoint_says_how_to_make_one(tmp_path):
@@ -250,19 +316,3 @@ def test_noise_gain_range_draws_one_gain_per_episode_from_the_env_rng(dataset):
     for bad in ((0.2, 0.1), (0.0, 1.5), (0.1, 0.2, 0.3), "loud"):
         with pytest.raises(ValueError, match="noise_gain"):
             _make("replay", dataset, noise_gain=bad)
-
-
-def test_noise_gain_reaches_a_backend_object_or_is_refused(dataset):
-    from nico_shake_env.backends import ReplayBackend
-
-    backend = ReplayBackend(dataset)
-    gym.make("nico_shake_env:NicoShake-v0", backend=backend, noise_gain=0.05)
-    assert backend.noise.gain == 0.05
-
-    class Silent:  # a backend without external noise
-        name = "silent"
-
-    with pytest.raises(ValueError, match="noise_gain=0.1 needs a backend with a .noise"):
-        gym.make("nico_shake_env:NicoShake-v0", backend=Silent(), noise_gain=0.1)
-    with pytest.raises(ValueError, match="noise_dir"):
-        gym.make("nico_shake_env:NicoShake-v0", backend=backend, noise_dir="elsewhere")

@@ -331,18 +331,19 @@ def test_pypot_and_sounddevice_are_imported_only_when_the_real_backend_is_asked_
     assert "pip install 'nico-shake[robot]'" in run.stdout and "apt-get install libportaudio2" in run.stdout
 
 
-def test_both_env_checkers_pass_with_the_dry_run_backend(known_wav):
-    if not (REPO / "classifiers/checkpoints/default.pt").exists():
-        pytest.skip("the shipped sensing checkpoint classifiers/checkpoints/default.pt is not there yet")
+def test_both_env_checkers_pass_with_the_dry_run_robot_made_from_plain_arguments(known_wav):
+    import gymnasium as gym
     from gymnasium.utils.env_checker import check_env as gym_check_env
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-    from nico_shake_env.envs.shake_v0 import NicoShakeEnv
-
     # time scale 50: the checkers hand over 16 capsules; strokes then outrun pypot's 50 Hz dummy updates, which
     # delays them (the reach check waits) but does not change what the env observes
-    backend = NicoBackend(dummy_io=True, audio_file=known_wav[0], operator=lambda m: None, time_scale=50)
-    env = NicoShakeEnv(backend=backend, capsules=["rice-1", "coins-2", "sand-3"])
+    env = gym.make("nico_shake_env:NicoShake-v0", backend="nico", capsules=["rice-1", "coins-2", "sand-3"],
+                   backend_kwargs={"dummy_io": True, "audio_file": str(known_wav[0]), "operator": "none",
+                                   "time_scale": 50})
+    backend = env.unwrapped.backend
+    assert env.spec.kwargs["backend_kwargs"]["operator"] == "none"  # plain data: env.spec can make it again
+    env = env.unwrapped
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")

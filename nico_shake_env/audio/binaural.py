@@ -15,10 +15,12 @@ import numpy as np
 from scipy import fft as sfft
 from scipy.signal import windows
 
+from ..package_data import asset_path
+
 SPEED_OF_SOUND = 343.0
 """m/s."""
 
-DEFAULT_HRIR_PATH = Path(__file__).resolve().parents[1] / "assets" / "audio" / "hrir_kemar.npz"
+DEFAULT_HRIR_PATH = asset_path("audio", "hrir_kemar.npz")
 
 _REFERENCE_DISTANCE_M = 0.1  # distance at which the near-field gain is 1 (the HRIR's own gain)
 _MIN_DISTANCE_M = 0.01  # ear distances are clamped here to keep 1/distance finite

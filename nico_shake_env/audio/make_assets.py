@@ -4,7 +4,7 @@ Writes, deterministically (fixed seed):
 
 * ``nico_shake_env/assets/audio/hrir_kemar.npz``: MIT KEMAR HRIRs for the left hemisphere.
 * ``nico_shake_env/assets/audio/office_rirs.npz``: reflections-only two-ear RIRs of four small offices.
-* ``recordings/noise/*.flac``: six synthetic external-noise clips.
+* ``nico_shake_env/assets/noise/*.flac``: six synthetic external-noise clips.
 
 This is the only module that needs the ``[assets]`` extra (slab, pyroomacoustics); the runtime reads
 the written files with numpy / soundfile only.
@@ -18,12 +18,13 @@ import numpy as np
 import soundfile as sf
 from scipy.signal import resample_poly
 
-from nico_shake_env.audio.noise import NOISE_CLIPS, SAMPLE_RATE
+from nico_shake_env.audio.noise_clips import NOISE_CLIPS
+from nico_shake_env.package_data import asset_path
+from nico_shake_env.recording import SAMPLE_RATE
 
 SEED = 20180901
-ROOT = Path(__file__).resolve().parents[2]
-ASSETS = ROOT / "nico_shake_env" / "assets" / "audio"
-NOISE_DIR = ROOT / "recordings" / "noise"
+ASSETS = asset_path("audio")  # run from a checkout (an editable install): it writes the package's source files
+NOISE_DIR = asset_path("noise")
 
 HRIR_TAPS = 256
 HRIR_PRE_ONSET = 8  # samples kept before the earliest onset in the bank

@@ -9,7 +9,9 @@ from pathlib import Path
 import numpy as np
 from scipy.signal import fftconvolve
 
-DEFAULT_RIR_PATH = Path(__file__).resolve().parents[1] / "assets" / "audio" / "office_rirs.npz"
+from ..package_data import asset_path
+
+DEFAULT_RIR_PATH = asset_path("audio", "office_rirs.npz")
 
 # The shipped RIRs are scaled so that the direct path at the near (left) microphone, 10 cm from the
 # source, has unit amplitude, and time 0 is that direct arrival. Exciting them with the near ear's

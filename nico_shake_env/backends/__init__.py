@@ -1,16 +1,42 @@
-"""Backends: where the audio of a shake comes from.
+"""Backends: where the audio of a shake comes from, all keeping :class:`~.base.Backend`, built by name.
 
-Each has ``load(capsule, rng=None)``, ``shake(command) -> Recording`` and ``close()``.
+The simulator and the robot are imported when asked for: the simulator brings MuJoCo and the synthesis
+(about 100 MiB that a replay process does not need), the robot pypot and sounddevice.
 """
 
+from __future__ import annotations
+
+from .base import Backend
 from .replay import ReplayBackend
 
-__all__ = ["NicoBackend", "ReplayBackend", "SimBackend"]
+__all__ = ["BACKENDS", "Backend", "NicoBackend", "ReplayBackend", "SimBackend", "make_backend"]
+
+BACKENDS = ("sim", "replay", "nico")
+
+
+def make_backend(name: str, **kwargs) -> Backend:
+    """The backend called ``name`` (one of :data:`BACKENDS`), made with ``kwargs``: plain data only.
+
+    ``"sim"``: :class:`~.sim.SimBackend`; ``"replay"``: :class:`~.replay.ReplayBackend` (``dataset_dir``
+    required); ``"nico"``: :class:`~.nico.NicoBackend` (``dummy_io=True, audio_file=PATH, operator="none"`` is the
+    dry run).
+    """
+    if name == "sim":
+        from .sim import SimBackend
+
+        return SimBackend(**kwargs)
+    if name == "replay":
+        if kwargs.get("dataset_dir") is None:
+            raise ValueError("backend 'replay' needs a dataset folder (the env's dataset=DIR)")
+        return ReplayBackend(**kwargs)
+    if name == "nico":
+        from .nico import NicoBackend
+
+        return NicoBackend(**kwargs)
+    raise ValueError(f"unknown backend {name!r}; valid: {', '.join(BACKENDS)}")
 
 
 def __getattr__(name: str):
-    # Imported when asked for: the simulator brings MuJoCo and the synthesis (about 100 MiB that a replay
-    # process does not need), the robot pypot and sounddevice.
     if name == "SimBackend":
         from .sim import SimBackend
 

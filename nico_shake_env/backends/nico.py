@@ -16,15 +16,14 @@ import math
 import select
 import sys
 import weakref
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
 
-from ..audio.noise import ExternalNoise
-from ..capsules import Capsule
-from ..commands import ShakeCommand
-from ..physics.trajectory import DUTY, WRIST_SPEED_RAD_S
+from ..audio.mixing import ExternalNoise
+from ..capsules import CAPSULES, Capsule
+from ..commands import DUTY, WRIST_SPEED_RAD_S, ShakeCommand
 from ..recording import SAMPLE_RATE, Recording, segments
 from ..robot.arm import JointTimeoutError, MotionError, SafeArm, open_robot
 from ..robot.config import RobotConfig
@@ -67,9 +66,10 @@ class NicoBackend:
         Serial port of the Dynamixel bus (default: the config's, ``"auto"``).
     driver : ``"auto"``, ``"pypot"`` or ``"nicomotion"``
         Who opens the bus; ``"auto"`` is NICO's ``nicomotion.Motion`` when installed, else pypot.
-    operator : callable(str), optional
-        Asked to put a capsule into the hand; it returns once done and raises to abort. Default: a console
-        prompt that waits ``operator_timeout_s``.
+    operator : ``"console"``, ``"none"`` or callable(str)
+        Asked to put a capsule into the hand; it returns once done and raises to abort. ``"console"`` (the
+        default): a prompt that waits ``operator_timeout_s`` for Enter; ``"none"``: no one is asked (the dry run,
+        or a capsule that stays in the hand).
     time_scale : float
         Dummy IO only: run moves this many times faster in wall time (tests); audio is not affected.
     noise_gain, noise_dir :
@@ -80,6 +80,8 @@ class NicoBackend:
 
     name = "nico"
     sample_rate = SAMPLE_RATE
+    sim_version = None  # real audio
+    capsule_ids = tuple(c.id for c in CAPSULES)  # the paper's set, as labels for what the operator hands over
 
     def __init__(
         self,
@@ -90,7 +92,7 @@ class NicoBackend:
         audio_device: str = "pulse",
         port: str | None = None,
         driver: str = "auto",
-        operator: Callable[[str], None] | None = None,
+        operator: str | Callable[[str], None] = "console",
         operator_timeout_s: float = 120.0,
         time_scale: float = 1.0,
         noise_gain: float = 0.0,
@@ -103,7 +105,7 @@ class NicoBackend:
         self.dummy_io = bool(dummy_io)
         self.noise = ExternalNoise(noise_gain, noise_dir)
         self._rng = np.random.default_rng(seed)
-        self._operator = operator or console_operator(operator_timeout_s)
+        self._operator = _operator(operator, operator_timeout_s)
         self._robot = self._owner = self.arm = self._ears = self._file = None
         self._file_audio: np.ndarray | None = None
         self._cursor = 0
@@ -135,12 +137,24 @@ class NicoBackend:
         return {"noise_gain": self.noise.gain, "robot_config": self.config.source, "dummy_io": self.dummy_io,
                 "audio_file": self._file is not None}
 
-    def load(self, capsule_or_id: Capsule | str, rng: np.random.Generator | None = None) -> None:
+    def check_commands(self, commands: Sequence[ShakeCommand], capsule_ids: Sequence[str] | None = None) -> None:
+        """Refuse commands that would drive the elbow above its speed cap in the robot configuration."""
+        cfg = self.config
+        for command in commands:
+            need = abs(cfg.shake_high_deg - cfg.shake_low_deg) * 2 * command.frequency_hz / DUTY
+            if need > cfg.max_speed_deg_s[cfg.elbow]:
+                raise ValueError(f"{command} needs {cfg.elbow} at {need:.0f} deg/s, above its cap of "
+                                 f"{cfg.max_speed_deg_s[cfg.elbow]:.0f} deg/s in {cfg.source}: refused")
+
+    def load(self, capsule_or_id: Capsule | str, rng: np.random.Generator | None = None, *,
+             noise_gain: float | None = None) -> None:
         """The handover: open the hand, ask the operator to put the capsule in, close the hand, raise it to the ear."""
         self._check_open()
         capsule_id = capsule_or_id.id if isinstance(capsule_or_id, Capsule) else str(capsule_or_id)
         if rng is not None:
             self._rng = rng
+        if noise_gain is not None:
+            self.noise.gain = noise_gain
         if self._file_audio is not None:
             self._cursor = int(rng.integers(len(self._file_audio))) if rng is not None else 0
         cfg, arm = self.config, self.arm
@@ -167,11 +181,8 @@ class NicoBackend:
         command = ShakeCommand(command.angle_deg, command.frequency_hz, command.count)  # range check, again
         if self._loaded is None:
             raise RuntimeError("NicoBackend.shake called before load(capsule)")
+        self.check_commands([command])
         cfg, arm, sr = self.config, self.arm, self.sample_rate
-        need = abs(cfg.shake_high_deg - cfg.shake_low_deg) * 2 * command.frequency_hz / DUTY
-        if need > cfg.max_speed_deg_s[cfg.elbow]:
-            raise ValueError(f"{command} needs {cfg.elbow} at {need:.0f} deg/s, above its cap of "
-                             f"{cfg.max_speed_deg_s[cfg.elbow]:.0f} deg/s in {cfg.source}: refused")
         n = int(round(command.duration_s * sr))
         try:
             arm.move({cfg.wrist: cfg.wrist_deg(command.angle_deg), cfg.elbow: cfg.shake_low_deg},
@@ -199,6 +210,10 @@ class NicoBackend:
             joint_times_s=times,
             capsule_id=None,  # the robot does not know what the operator put in its hand
         )
+
+    def render(self) -> None:
+        """The robot has no simulated scene to show."""
+        return None
 
     def close(self) -> None:
         """Back to the safe pose, torque off, bus and streams closed; safe to call twice and after errors."""
@@ -241,6 +256,17 @@ class NicoBackend:
         idx = (self._cursor + np.arange(n)) % len(audio)
         self._cursor = int((self._cursor + n) % len(audio))
         return audio[idx]
+
+
+def _operator(operator: str | Callable[[str], None], timeout_s: float) -> Callable[[str], None]:
+    """The operator callback named by ``operator`` (``"console"`` or ``"none"``), or ``operator`` itself."""
+    if callable(operator):
+        return operator
+    if operator == "console":
+        return console_operator(timeout_s)
+    if operator == "none":
+        return lambda message: None
+    raise ValueError(f"operator must be 'console', 'none' or a callable, got {operator!r}")
 
 
 def _read_audio(path: str | Path) -> np.ndarray:

@@ -11,11 +11,13 @@ is not repeated within an episode (one ``load``) until all have been used. Exter
 
 from __future__ import annotations
 
+import warnings
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
-from ..audio.noise import ExternalNoise
+from ..audio.mixing import ExternalNoise
 from ..capsules import Capsule
 from ..commands import ShakeCommand
 from ..dataset import DatasetError, open_dataset
@@ -23,7 +25,7 @@ from ..recording import Recording, segments
 
 __all__ = ["ReplayBackend"]
 
-_SHARED_CLIPS: dict[str, dict[int, np.ndarray]] = {}  # dataset root -> clip index -> audio
+_SHARED_CLIPS: dict[str, dict[int, np.ndarray]] = {}  # manifest sha256 -> clip index -> audio
 
 
 class ReplayBackend:
@@ -43,6 +45,7 @@ class ReplayBackend:
     """
 
     name = "replay"
+    _warned: set[tuple] = set()  # (manifest, neighbour commands) already warned about, once per process
 
     def __init__(
         self,
@@ -54,6 +57,11 @@ class ReplayBackend:
         max_angle_deg: float = 22.5,
         max_frequency_ratio: float = 1.5,
     ) -> None:
+        if not (Path(dataset_dir) / "dataset.json").is_file():
+            raise FileNotFoundError(
+                f"no dataset in {dataset_dir} (dataset.json is missing). The default data of train_agent.py and "
+                "evaluate.py are recorded by `python -m jobs.data` (or on their first run); any other dataset by "
+                f"`python -m nico_shake_env.record --out {dataset_dir} --protocol grid ...`")
         self.noise = ExternalNoise(noise_gain, noise_dir)
         self.dataset = open_dataset(dataset_dir)
         self.sample_rate = _check_replayable(self.dataset)
@@ -63,7 +71,8 @@ class ReplayBackend:
         self._by_capsule: dict[str, list[int]] = {}
         for i, row in enumerate(self.dataset.rows):
             self._by_capsule.setdefault(row.capsule_id, []).append(i)
-        self._clips = _SHARED_CLIPS.setdefault(str(self.dataset.root.resolve()), {})
+        # keyed on the manifest: a dataset re-recorded into the same folder is not served stale
+        self._clips = _SHARED_CLIPS.setdefault(self.dataset.manifest_sha256, {})
         self._capsule: str | None = None
         self._unused: dict[tuple[float, float], list[int]] = {}
 
@@ -76,6 +85,38 @@ class ReplayBackend:
         """The simulator version the dataset was recorded with (None for robot or imported audio)."""
         return self.dataset.sim_version
 
+    @property
+    def settings(self) -> dict:
+        """The dataset replayed (folder and manifest sha256) and the external noise."""
+        return {"dataset": str(self.dataset.root), "manifest_sha256": self.dataset.manifest_sha256,
+                "noise_gain": self.noise.gain}
+
+    def check_commands(self, commands: Sequence[ShakeCommand], capsule_ids: Sequence[str] | None = None) -> None:
+        """Refuse commands that some capsule holds nothing near (naming them and what the dataset holds), and
+        warn once about those that a neighbouring recorded movement serves."""
+        far, near = {}, set()
+        for capsule_id in capsule_ids or self.capsule_ids:
+            movements = self._movements_of(capsule_id)
+            for command in commands:
+                try:
+                    held = _nearest(movements, command, self._max_angle, self._max_ratio)
+                except ValueError:
+                    far.setdefault((command.angle_deg, command.frequency_hz), capsule_id)
+                    continue
+                if held != (command.angle_deg, command.frequency_hz):
+                    near.add(((command.angle_deg, command.frequency_hz), held))
+        if far:
+            raise ValueError(f"dataset {self.dataset.root} cannot serve the movements (angle_deg, frequency_hz) "
+                             f"{sorted(far)} (e.g. for {next(iter(far.values()))}): it holds "
+                             f"{sorted(self._movements_of(next(iter(far.values()))))}; give the env a grid of "
+                             "those (angles=..., frequencies=...) or record them")
+        key = (self.dataset.manifest_sha256, tuple(sorted(near)))
+        if near and key not in ReplayBackend._warned:
+            ReplayBackend._warned.add(key)
+            pairs = ", ".join(f"{w} by {h}" for w, h in sorted(near))
+            warnings.warn(f"dataset {self.dataset.root} serves some movements (angle_deg, frequency_hz) with the "
+                          f"nearest recorded one: {pairs}", stacklevel=2)
+
     def repetitions(self) -> int:
         """The fewest clips any capsule holds of one movement: how many shakes of one command stay fresh."""
         counts: dict[tuple, int] = {}
@@ -84,41 +125,42 @@ class ReplayBackend:
             counts[key] = counts.get(key, 0) + 1
         return min(counts.values())
 
-    def load(self, capsule_or_id: Capsule | str, rng: np.random.Generator | None = None) -> None:
+    def load(self, capsule_or_id: Capsule | str, rng: np.random.Generator | None = None, *,
+             noise_gain: float | None = None) -> None:
         """Start an episode with ``capsule`` (an id the dataset holds)."""
         capsule_id = capsule_or_id.id if isinstance(capsule_or_id, Capsule) else capsule_or_id
-        if capsule_id not in self._by_capsule:
-            raise ValueError(f"dataset {self.dataset.root} has no clips of capsule {capsule_id!r}; it holds: "
-                             f"{', '.join(self._by_capsule)}")
         if rng is not None:
             self._rng = rng
+        if noise_gain is not None:
+            self.noise.gain = noise_gain
+        self._movements = self._movements_of(capsule_id)
         self._capsule = capsule_id
         self._unused = {}
-        self._movements: dict[tuple[float, float], list[int]] = {}
-        for i in self._by_capsule[capsule_id]:
-            row = self.dataset.rows[i]
-            self._movements.setdefault((row.angle_deg, row.frequency_hz), []).append(i)
         self._nearest: dict[tuple[float, float], tuple[float, float]] = {}
         for i in self._by_capsule[capsule_id]:
             if i not in self._clips:
                 self._clips[i] = self.dataset.audio(i)
 
+    def _movements_of(self, capsule_id: str) -> dict[tuple[float, float], list[int]]:
+        """The clip indices of ``capsule_id`` by recorded (angle_deg, frequency_hz)."""
+        if capsule_id not in self._by_capsule:
+            raise ValueError(f"dataset {self.dataset.root} has no clips of capsule {capsule_id!r}; it holds: "
+                             f"{', '.join(self._by_capsule)}")
+        movements: dict[tuple[float, float], list[int]] = {}
+        for i in self._by_capsule[capsule_id]:
+            row = self.dataset.rows[i]
+            movements.setdefault((row.angle_deg, row.frequency_hz), []).append(i)
+        return movements
+
     def _movement(self, command: ShakeCommand) -> tuple[float, float]:
         """The recorded (angle, frequency) nearest to ``command`` (see the module docstring)."""
         wanted = (command.angle_deg, command.frequency_hz)
-        if wanted in self._nearest:
-            return self._nearest[wanted]
-        held = sorted(self._movements)
-        angles = np.array(sorted({a for a, _ in held}))
-        angle = float(angles[np.argmin(np.abs(angles - command.angle_deg))])
-        freqs = np.array([f for a, f in held if a == angle])
-        freq = float(freqs[np.argmin(np.abs(np.log(freqs / command.frequency_hz)))])
-        ratio = max(freq, command.frequency_hz) / min(freq, command.frequency_hz)
-        if abs(angle - command.angle_deg) > self._max_angle or ratio > self._max_ratio:
-            raise ValueError(f"dataset {self.dataset.root} holds nothing near {command} for {self._capsule}; "
-                             f"recorded (angle_deg, frequency_hz): {held}")
-        self._nearest[wanted] = (angle, freq)
-        return angle, freq
+        if wanted not in self._nearest:
+            try:
+                self._nearest[wanted] = _nearest(self._movements, command, self._max_angle, self._max_ratio)
+            except ValueError as exc:
+                raise ValueError(f"dataset {self.dataset.root}, capsule {self._capsule}: {exc}") from None
+        return self._nearest[wanted]
 
     def shake(self, command: ShakeCommand) -> Recording:
         """One recorded clip per shake of ``command``, concatenated."""
@@ -145,8 +187,26 @@ class ReplayBackend:
             clip_ids=None if self.noise.gain > 0 else tuple(self.dataset.rows[i].clip_id for i in chosen),
         )
 
+    def render(self) -> None:
+        """A replayed clip has no scene to show."""
+        return None
+
     def close(self) -> None:
         self._capsule = None
+
+
+def _nearest(movements, command: ShakeCommand, max_angle: float, max_ratio: float) -> tuple[float, float]:
+    """The (angle, frequency) of ``movements`` nearest to ``command``: the closest angle, then the closest
+    frequency on a log scale; ValueError where that is farther than ``max_angle`` or a factor ``max_ratio``."""
+    held = sorted(movements)
+    angles = np.array(sorted({a for a, _ in held}))
+    angle = float(angles[np.argmin(np.abs(angles - command.angle_deg))])
+    freqs = np.array([f for a, f in held if a == angle])
+    freq = float(freqs[np.argmin(np.abs(np.log(freqs / command.frequency_hz)))])
+    ratio = max(freq, command.frequency_hz) / min(freq, command.frequency_hz)
+    if abs(angle - command.angle_deg) > max_angle or ratio > max_ratio:
+        raise ValueError(f"nothing recorded near {command}; recorded (angle_deg, frequency_hz): {held}")
+    return angle, freq
 
 
 def _check_replayable(dataset) -> int:

@@ -8,17 +8,19 @@ servo ego noise, office background and, at ``noise_gain`` g, external noise mixe
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..audio.ambient import ego_noise, office_background
 from ..audio.binaural import spatialize
 from ..audio.granular import render_granular
+from ..audio.mixing import ExternalNoise
 from ..audio.modal import GrainVoice, grain_impacts, render_modes
-from ..audio.noise import ExternalNoise, ego_noise, office_background
 from ..audio.room import RoomBank, add_room
-from ..capsules import Capsule, get_capsule
+from ..capsules import CAPSULES, Capsule, get_capsule
 from ..commands import ShakeCommand
 from ..physics.impacts import extract_impacts
 from ..physics.scene import Scene, build_scene
@@ -56,7 +58,7 @@ class SimBackend:
     noise_gain : float
         External noise mixing gain g in [0, 1] (the paper's gain factor); 0 mixes in nothing.
     noise_dir : path, optional
-        Folder of noise clips for ``noise_gain`` (default: the shipped ``recordings/noise``).
+        Folder of noise clips for ``noise_gain`` (default: the shipped ``assets/noise``).
     ego_noise, background : bool
         Servo and office noise on or off.
     """
@@ -82,21 +84,30 @@ class SimBackend:
         self._renderer = None  # ((model, size), mujoco.Renderer), made on the first render
         self.timings: dict[str, float] = {}  # wall seconds per stage of the last shake (for benchmarks)
 
+    sim_version = SIM_VERSION
+    capsule_ids = tuple(c.id for c in CAPSULES)
+
     @property
     def settings(self) -> dict:
         """What a dataset recorded from this backend must say about it."""
         return {"noise_gain": self.noise.gain, "ego_noise": self._ego, "background": self._background,
                 "sim_version": SIM_VERSION}
 
+    def check_commands(self, commands: Sequence[ShakeCommand], capsule_ids: Sequence[str] | None = None) -> None:
+        """The simulator plays every command in :class:`ShakeCommand`'s ranges: nothing to refuse."""
+
     @property
     def capsule(self) -> Capsule | None:
         return self._state.capsule if self._state else None
 
-    def load(self, capsule_or_id: Capsule | str, rng: np.random.Generator | None = None) -> None:
+    def load(self, capsule_or_id: Capsule | str, rng: np.random.Generator | None = None, *,
+             noise_gain: float | None = None) -> None:
         """Hand ``capsule`` to the robot: a new grasp, new grain arrangement and new draws from ``rng``."""
         capsule = get_capsule(capsule_or_id)
         if rng is not None:
             self._rng = rng
+        if noise_gain is not None:
+            self.noise.gain = noise_gain
         rng = self._rng
         if capsule.id not in self._scenes:
             self._scenes[capsule.id] = build_scene(capsule)

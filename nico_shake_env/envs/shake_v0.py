@@ -14,7 +14,8 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
-from ..capsules import CAPSULES, MATERIALS, get_capsule
+from ..backends import BACKENDS, make_backend
+from ..capsules import MATERIALS, get_capsule
 from ..commands import (
     DEFAULT_ANGLES_DEG,
     DEFAULT_COUNTS,
@@ -23,12 +24,11 @@ from ..commands import (
     ShakeCommand,
 )
 from ..recording import Recording
-from ..version import SIM_VERSION
+from ..version import check_same_simulator
 from .frame import render_frame
 
-__all__ = ["BACKENDS", "NicoShakeEnv"]
+__all__ = ["NicoShakeEnv"]
 
-BACKENDS = ("sim", "replay", "nico")
 WEIGHT_SCALE_G = 70.0  # the heaviest capsule holds 61.8 g; weights are observed as a share of 70 g
 N_OBS = len(MATERIALS) + 6
 
@@ -88,13 +88,14 @@ class NicoShakeEnv(gym.Env, EzPickle):
 
     | argument | default | meaning |
     |---|---|---|
-    | ``backend`` | ``"sim"`` | ``"sim"``, ``"replay"``, ``"nico"`` or a backend object |
+    | ``backend`` | ``"sim"`` | ``"sim"``, ``"replay"`` or ``"nico"`` (:func:`~nico_shake_env.backends.make_backend`) |
+    | ``backend_kwargs`` | ``None`` | more arguments of the backend, plain data (``{"dummy_io": True, ...}``) |
     | ``dataset`` | ``None`` | dataset folder, for ``"replay"`` |
     | ``sensing`` | ``None`` | a checkpoint path, or a ``SensingCore`` (copied); ``None``: the shipped one |
-    | ``capsules`` | all 30 | capsule ids to draw from |
+    | ``capsules`` | all the backend holds | capsule ids to draw from (at least one) |
     | ``angles``, ``frequencies``, ``counts`` | ``(0, 45, 90)``, ``(0.75, 1, 1.5)``, ``(1, 2)`` | the action grid |
     | ``shake_budget`` | 8 | shakes per episode |
-    | ``cost_per_second`` | 0.05 | reward per second of shaking (the "Learning When to Stop" glance cost) |
+    | ``cost_per_second`` | 0.05 | the reward per second of shaking is minus this, >= 0 (as "Learning When to Stop") |
     | ``weight_error_weight`` | 0.5 | weight of the relative weight error on commit |
     | ``wrong_penalty`` | 1.0 | reward ``-wrong_penalty`` for a wrong material |
     | ``noise_gain`` | 0 | the paper's external noise at gain g, or ``(low, high)``: g drawn per episode |
@@ -110,7 +111,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
 
     def __init__(
         self,
-        backend: str | object = "sim",
+        backend: str = "sim",
         dataset: str | Path | None = None,
         sensing: str | Path | object | None = None,
         capsules: Sequence[str] | None = None,
@@ -124,13 +125,19 @@ class NicoShakeEnv(gym.Env, EzPickle):
         noise_gain: float | Sequence[float] = 0.0,
         noise_dir: str | Path | None = None,
         render_mode: str | None = None,
+        backend_kwargs: dict | None = None,
     ) -> None:
         EzPickle.__init__(self, backend, dataset, sensing, capsules, angles, frequencies, counts, shake_budget,
-                          cost_per_second, weight_error_weight, wrong_penalty, noise_gain, noise_dir, render_mode)
+                          cost_per_second, weight_error_weight, wrong_penalty, noise_gain, noise_dir, render_mode,
+                          backend_kwargs)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         if shake_budget < 1:
             raise ValueError(f"shake_budget must be at least 1, got {shake_budget!r}")
+        if not cost_per_second >= 0:  # a negative cost would reward shaking for its own sake
+            raise ValueError(f"cost_per_second must be at least 0, got {cost_per_second!r}")
+        if capsules is not None and len(capsules) == 0:
+            raise ValueError("capsules must name at least one capsule (None: every capsule the backend holds)")
         self.render_mode = render_mode
         self.commands = tuple(ShakeCommand(a, f, c) for a, f, c in itertools.product(angles, frequencies, counts))
         self.shake_budget = int(shake_budget)
@@ -138,16 +145,22 @@ class NicoShakeEnv(gym.Env, EzPickle):
         self.weight_error_weight = float(weight_error_weight)
         self.wrong_penalty = float(wrong_penalty)
         self.noise_range = _noise_range(noise_gain)
-        self.backend = _make_backend(backend, dataset, self.noise_range[1], noise_dir)
         self.sensing = _make_sensing(sensing)
-        _check_compatible(self.sensing, self.backend)
-        held = getattr(self.backend, "capsule_ids", None)  # a replay dataset holds only some capsules
-        ids = list(capsules or held or [c.id for c in CAPSULES])
-        if held is None:
-            ids = [get_capsule(c).id for c in ids]  # unknown ids list the valid ones
-        elif missing := [c for c in ids if c not in held]:
-            raise ValueError(f"capsules {missing} are not in the replay dataset; it holds {list(held)}")
-        self.capsule_ids = tuple(ids)
+        self.backend = _make_backend(backend, backend_kwargs, dataset, self.noise_range[1], noise_dir)
+        try:
+            check_same_simulator((self.sensing.fingerprint or {}).get("sim_version"), self.backend.sim_version,
+                                 what=f"the {self.backend.name} backend's audio")
+            held = self.backend.capsule_ids
+            ids = tuple(capsules) if capsules is not None else held
+            if missing := [c for c in ids if c not in held]:
+                raise ValueError(f"capsules {missing} are not among the {self.backend.name} backend's; it holds "
+                                 f"{list(held)}")
+            self.backend.check_commands(self.commands, ids)
+        except BaseException:
+            self.backend.close()
+            raise
+        self.capsule_ids = ids
+        self._noise_gain = self.noise_range[1]
         self.action_space = spaces.Discrete(1 + len(self.commands))
         self.observation_space = spaces.Box(0.0, 1.0, shape=(N_OBS,), dtype=np.float32)
         self._max_seconds = self.shake_budget / min(c.frequency_hz for c in self.commands)
@@ -179,9 +192,8 @@ class NicoShakeEnv(gym.Env, EzPickle):
                              f"{list(self.capsule_ids)}")
         self._capsule = _known_capsule(capsule_id)
         low, high = self.noise_range
-        if high > low:
-            self.backend.noise.gain = float(self.np_random.uniform(low, high))
-        self.backend.load(capsule_id, rng=self.np_random)
+        self._noise_gain = float(self.np_random.uniform(low, high)) if high > low else low
+        self.backend.load(capsule_id, rng=self.np_random, noise_gain=self._noise_gain)
         self._belief = self.sensing.reset()
         self._shakes = 0
         self._seconds = 0.0
@@ -215,7 +227,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
-        scene = self.backend.render() if hasattr(self.backend, "render") else None
+        scene = self.backend.render()
         if self._last is None:
             return render_frame(scene, None, self._belief.probs, MATERIALS)
         last = self._last.shake(len(self._last.segments) - 1)
@@ -232,7 +244,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
     def _listen(self, command: ShakeCommand) -> None:
         rec = self.backend.shake(command)
         for i in range(len(rec.segments)):
-            if rec.clip_ids is not None and hasattr(self.sensing, "encode"):
+            if rec.clip_ids is not None:
                 # A replayed clip sounds the same every time: encode it once (the replay speed comes from here).
                 clip = rec.clip_ids[i]
                 if clip not in self._encoded:
@@ -284,7 +296,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
             "weight_std_g": float(b.weight_std_g),
             "shakes": self._shakes,
             "seconds": float(self._seconds),
-            "noise_gain": float(getattr(getattr(self.backend, "noise", None), "gain", 0.0)),
+            "noise_gain": self._noise_gain,
             **terms,
         }
 
@@ -309,32 +321,21 @@ def _noise_range(noise_gain) -> tuple[float, float]:
     return low, high
 
 
-def _make_backend(backend, dataset, noise_gain, noise_dir):
-    """A backend by name, its external noise at ``noise_gain``; a backend object keeps its own noise clips."""
-    if not isinstance(backend, str):
-        if noise_dir is not None:
-            raise ValueError("noise_dir is for backends made by name: give a backend object its own noise_dir")
-        if noise_gain > 0:
-            if not hasattr(backend, "noise"):
-                raise ValueError(f"noise_gain={noise_gain} needs a backend with a .noise (ExternalNoise); "
-                                 f"{type(backend).__name__} has none")
-            backend.noise.gain = noise_gain
-        return backend
-    if backend == "sim":
-        from ..backends import SimBackend
-
-        return SimBackend(noise_gain=noise_gain, noise_dir=noise_dir)
-    if backend == "replay":
-        if dataset is None:
-            raise ValueError("backend='replay' needs dataset=<a dataset folder>")
-        from ..backends import ReplayBackend
-
-        return ReplayBackend(dataset, noise_gain=noise_gain, noise_dir=noise_dir)
-    if backend == "nico":
-        from ..backends.nico import NicoBackend
-
-        return NicoBackend(noise_gain=noise_gain, noise_dir=noise_dir)
-    raise ValueError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}, or a backend object")
+def _make_backend(name, backend_kwargs, dataset, noise_gain, noise_dir):
+    """Backend ``name`` made with ``backend_kwargs`` (``dataset`` for replay), its external noise at ``noise_gain``."""
+    if not isinstance(name, str):
+        raise TypeError(f"backend must be a name ({', '.join(BACKENDS)}) with its arguments in backend_kwargs, so "
+                        f"env.spec can make the env again; got a {type(name).__name__}")
+    kwargs = dict(backend_kwargs or {})
+    for key in ("noise_gain", "noise_dir", "dataset_dir"):
+        if key in kwargs:
+            raise ValueError(f"backend_kwargs[{key!r}]: give it as the env's own argument "
+                             f"({'dataset' if key == 'dataset_dir' else key}=...)")
+    if dataset is not None:
+        if name != "replay":
+            raise ValueError(f"dataset is for backend='replay', not {name!r}")
+        kwargs["dataset_dir"] = dataset
+    return make_backend(name, noise_gain=noise_gain, noise_dir=noise_dir, **kwargs)
 
 
 def _make_sensing(sensing):
@@ -345,13 +346,3 @@ def _make_sensing(sensing):
     if isinstance(sensing, str | Path):
         return SensingCore.load(sensing)
     return copy.deepcopy(sensing)  # one core per env: envs of a vector env must not share recurrent state
-
-
-def _check_compatible(core, backend) -> None:
-    """A core trained on another simulator's audio would hear features it was not trained on."""
-    trained = (getattr(core, "fingerprint", None) or {}).get("sim_version")
-    heard = SIM_VERSION if getattr(backend, "name", None) == "sim" else getattr(backend, "sim_version", None)
-    if trained is not None and heard is not None and str(trained) != str(heard):
-        raise ValueError(f"the sensing core was trained on simulator version {trained}, the {backend.name} "
-                         f"backend's audio is from version {heard}: retrain the core "
-                         "(python -m classifiers.train_default --data DIR) or re-record the dataset")

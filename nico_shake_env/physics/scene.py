@@ -15,16 +15,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from ..capsules import CAPSULE_SHELL, Capsule, MaterialModel, ShellModel
+from ..package_data import asset_path
 
 __all__ = ["SCENE_XML", "Contents", "Scene", "build_scene", "plan_contents"]
 
-SCENE_XML = Path(__file__).resolve().parents[1] / "assets" / "nico_arm" / "scene.xml"
+SCENE_XML = asset_path("nico_arm", "scene.xml")
 WALL = 0.008  # collision wall thickness (m): thicker than the real 1 mm so no grain can tunnel
 # Staves in the cylinder's ring and in each latitude band of an end. Fewer staves mean fewer contacts per
 # grain (each touches the staves it overlaps). Measured on gravel-2: 122 staves 117 us a step, these 66 104 us.

@@ -12,22 +12,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..commands import ShakeCommand
+from ..commands import DUTY, MX64_NO_LOAD_SPEED_RAD_S, WRIST_SPEED_RAD_S, ShakeCommand
 
 __all__ = [
     "ELBOW_HIGH_DEG",
     "ELBOW_LOW_DEG",
-    "MX64_SPEED_RAD_S",
     "ServoPlan",
     "plan_shakes",
 ]
 
 ELBOW_LOW_DEG = 89.0  # NICO demo: the elbow strokes between about 89 and 116 degrees
 ELBOW_HIGH_DEG = 116.0
-MX64_SPEED_RAD_S = 63 * 2 * np.pi / 60  # 63 rpm no-load at 12 V (Robotis MX-64 e-manual): 6.6 rad/s
 ACCEL_RAD_S2 = 300.0  # the servo's hard stop at the goal (tuned: 6 ms from 1 Hz's 1.9 rad/s, 5 g at the capsule)
-DUTY = 0.5  # the elbow moves for half of each stroke's time, as in NICO's demo (0.3 of full speed at ~1 Hz)
-WRIST_SPEED_RAD_S = 4.0
 JITTER_SPEED = 0.06  # relative, per stroke
 JITTER_STROKE_DEG = 1.5
 JITTER_START_S = 0.012  # servo bus and controller latency, per stroke
@@ -89,7 +85,7 @@ def plan_shakes(
         high = low + stroke + np.radians(rng.normal(0.0, JITTER_STROKE_DEG))
         for q0, q1 in ((low, high), (high, low)):
             delay = int(np.clip(rng.normal(0.0, JITTER_START_S), 0.0, 0.3 * stroke_steps * dt) / dt)
-            v = min(speed * (1 + rng.normal(0.0, JITTER_SPEED)), MX64_SPEED_RAD_S)
+            v = min(speed * (1 + rng.normal(0.0, JITTER_SPEED)), MX64_NO_LOAD_SPEED_RAD_S)
             elbow.append(np.concatenate([np.full(delay, q0), _ramp(q0, q1, v, stroke_steps - delay, dt)]))
         starts.append(starts[-1] + 2 * stroke_steps)
     elbow = np.concatenate(elbow)

@@ -15,8 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..commands import ShakeCommand
-from ..physics.trajectory import DUTY
+from ..commands import DUTY, ShakeCommand
 from .config import RobotConfig
 
 __all__ = ["JointTimeoutError", "MotionError", "SafeArm", "open_robot"]
