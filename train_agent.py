@@ -1,6 +1,6 @@
 """Train a shaking policy on NicoShake-v0: ``python train_agent.py --help``."""
 
-from policies.training import main
+from jobs.train import main
 
 if __name__ == "__main__":
     main()

@@ -1,7 +1,7 @@
 """Compare simulated shakes with the one public real recording of NICO shaking a capsule.
 
 Both are taken as the real clip is: 16 kHz mono, the first 625 ms. Prints each material's energy share per
-band (dB, STFT 480 / hop 240 as in ``../shared/data/nico-online-sample/README.md``), its largest deviation
+band (dB, STFT 480 / hop 240 as in ``recordings/nico-online-sample/README.md``), its largest deviation
 from the real clip over the bands from 1 to 8 kHz, and its crest factor (peak / RMS).
 
     python benchmarks/fidelity_report.py [--real PATH] [--seed 0]
@@ -21,8 +21,7 @@ from nico_shake_env.backends import SimBackend
 
 BANDS_HZ = ((0, 250), (250, 1000), (1000, 2000), (2000, 4000), (4000, 8000))
 COMPARED = slice(2, 5)  # the bands from 1 to 8 kHz
-DEFAULT_REAL = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "nico-online-sample" / (
-    "online_pred_sample.wav")
+DEFAULT_REAL = Path(__file__).resolve().parents[1] / "recordings" / "nico-online-sample" / "online_pred_sample.wav"
 
 
 def band_shares_db(mono16k: np.ndarray) -> np.ndarray:

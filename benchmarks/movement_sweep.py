@@ -20,9 +20,10 @@ import gymnasium as gym  # noqa: E402
 import torch  # noqa: E402
 
 import nico_shake_env  # noqa: E402, F401
+from jobs.benchmark import agent_env_kwargs, summarise  # noqa: E402
+from jobs.data import BENCHMARK  # noqa: E402
 from nico_shake_env import ShakeCommand  # noqa: E402
 from policies import FixedPolicy, LearnedPolicy, ThresholdPolicy, rollout, schedule  # noqa: E402
-from policies.benchmark import BENCHMARK_DATA, agent_env_kwargs, summarise  # noqa: E402
 
 FIXED_N = (1, 2, 4, 8)
 THRESHOLDS = (0.7, 0.9, 0.98)
@@ -30,7 +31,7 @@ THRESHOLDS = (0.7, 0.9, 0.98)
 
 def main(argv: list[str] | None = None) -> list[dict]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--dataset", type=Path, default=BENCHMARK_DATA)
+    parser.add_argument("--dataset", type=Path, default=BENCHMARK.path())
     parser.add_argument("--model", type=Path, default=None, help="a train_agent.py model.zip: plays by its rules")
     parser.add_argument("--episodes-per-capsule", type=int, default=10)
     args = parser.parse_args(argv)

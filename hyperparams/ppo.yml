@@ -1,7 +1,8 @@
 # rl-zoo3 hyperparameters for NicoShake-v0 (python -m rl_zoo3.train --algo ppo --env NicoShake-v0
-# --gym-packages nico_shake_env --conf-file hyperparams/ppo.yml). train_agent.py reads the same file.
-# The replay dataset is what `python train_agent.py` records on first use (grid protocol, seed 2);
-# without it, drop env_kwargs to train on the simulator itself (about 10 steps/s instead of thousands).
+# --gym-packages nico_shake_env --conf-file hyperparams/ppo.yml), run from the repository's top; train_agent.py
+# reads the same file. The replay dataset (data/agent-train, relative to where you run) is the data plan's:
+# `python -m jobs.data` records it (train_agent.py does on first use); without it, drop env_kwargs to train on
+# the simulator itself (about 10 steps/s instead of thousands).
 NicoShake-v0:
   n_envs: 4
   n_timesteps: !!float 3e5

@@ -252,17 +252,29 @@ def test_subproc_vec_env_with_spawn(dataset):
 
 
 @pytest.mark.parametrize("algo", ["PPO", "A2C", "DQN"])
-def test_sb3_algorithms_run(algo, dataset):
+def test_sb3_algorithms_learn_save_and_play_an_episode(algo, dataset, tmp_path):
     import stable_baselines3 as sb3
+    import torch
 
     env = _make("replay", dataset)
     kwargs = {"n_steps": 64} if algo in ("PPO", "A2C") else {"learning_starts": 32}
     if algo == "PPO":
         kwargs["batch_size"] = 32
     model = getattr(sb3, algo)("MlpPolicy", env, seed=0, device="cpu", **kwargs)
+    before = [p.detach().clone() for p in model.policy.parameters()]
     model.learn(total_timesteps=200)
-    action, _ = model.predict(env.reset(seed=0)[0], deterministic=True)
-    assert env.action_space.contains(int(action))
+    assert model.num_timesteps >= 200
+    assert any(not torch.equal(a, b) for a, b in zip(before, model.policy.parameters(), strict=True))  # it learned
+    model.save(tmp_path / "model.zip")
+    again = getattr(sb3, algo).load(tmp_path / "model.zip", device="cpu")
+    obs, _ = env.reset(seed=0)
+    for _ in range(env.unwrapped.shake_budget + 1):  # a saved model plays as it did, to the end of an episode
+        action, _ = model.predict(obs, deterministic=True)
+        assert int(again.predict(obs, deterministic=True)[0]) == int(action)
+        obs, _, terminated, _, _ = env.step(int(action))
+        if terminated:
+            break
+    assert terminated
 
 
 def test_rgb_array_frames(dataset):

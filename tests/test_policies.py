@@ -7,6 +7,9 @@ import numpy as np
 import pytest
 
 import nico_shake_env  # noqa: F401
+from jobs.benchmark import THRESHOLDS
+from jobs.benchmark import main as evaluate_main
+from jobs.train import main as train_main
 from nico_shake_env.record import record
 from policies import (
     FixedPolicy,
@@ -17,8 +20,6 @@ from policies import (
     rollout,
     schedule,
 )
-from policies.benchmark import main as evaluate_main
-from policies.training import main as train_main
 
 CAPS = ("coins-2", "sand-2")  # an easy two-capsule setting
 
@@ -90,6 +91,7 @@ def test_tiny_ppo_beats_random_and_is_benchmarked(dataset, tmp_path):
     fixed = sorted(int(name.split("-")[1]) for name in result["policies"] if name.startswith("fixed-"))
     assert fixed == list(range(1, 7))  # the benchmark plays by the agent's rules: its shake budget of 6
     assert result["env_kwargs"]["shake_budget"] == 6
+    assert result["plotted"] == ["fixed-1", "fixed-6", f"threshold-{max(THRESHOLDS):g}", "vote-3", "learned"]
     assert (tmp_path / "bench" / "learned_actions.png").is_file()
 
 

@@ -17,7 +17,7 @@ from nico_shake_env.dataset.importer import import_folder
 from nico_shake_env.record import main as record_main
 from nico_shake_env.record import record
 
-RAMP = Path(__file__).resolve().parents[2] / "shared" / "data" / "ramp-rolling-bulk"
+RAMP = Path(__file__).resolve().parents[1] / "recordings" / "ramp-rolling-bulk"  # real audio, CC-BY 4.0 (README)
 CAPSULES = "rice-1,coins-2"
 
 

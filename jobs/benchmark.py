@@ -1,7 +1,7 @@
 """``python evaluate.py --model PATH --out DIR``: every policy on the same schedule, learned versus fixed.
 
-The benchmark replays its own dataset, recorded from the simulator on first use with seed
-:data:`~policies.training.BENCHMARK_DATA_SEED` (disjoint from the sensing core's and the agent's data).
+The benchmark replays its own dataset of the data plan (:data:`jobs.data.BENCHMARK`), recorded from the
+simulator under ``--data-root`` on first use, disjoint from the sensing core's and the agent's data.
 Each capsule is played equally often and every policy sees the same (capsule, seed) schedule.
 
 Writes ``benchmark.json``, ``benchmark.md`` and PNG plots: accuracy against mean shakes
@@ -20,16 +20,14 @@ from pathlib import Path
 import numpy as np
 
 from nico_shake_env import MATERIALS
+from nico_shake_env.backends import ReplayBackend
+from policies import Episode, FixedPolicy, LearnedPolicy, RandomPolicy, ThresholdPolicy, VotePolicy, rollout, schedule
 
-from .learned import LearnedPolicy
-from .rollout import Episode, rollout, schedule
-from .rules import FixedPolicy, RandomPolicy, ThresholdPolicy, VotePolicy
-from .training import BENCHMARK_DATA_SEED, REPO, ensure_dataset
+from .data import BENCHMARK, DATA_ROOT, ensure_dataset
+from .plots import benchmark_plots
 
 __all__ = ["THRESHOLDS", "agent_env_kwargs", "main", "run_benchmark", "summarise"]
 
-BENCHMARK_DATA = REPO / "data" / "benchmark"
-BENCHMARK_HANDOVERS = 4  # 2 clips per movement each: 8 per (capsule, movement), so fixed-8 hears no clip twice
 THRESHOLDS = (0.5, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99, 0.995)
 
 
@@ -115,60 +113,13 @@ def markdown(result: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def plots(result: dict, runs: dict[str, list[Episode]], out: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    rows = result["policies"]
-    fig, ax = plt.subplots(figsize=(6, 4.2))
-    for kind, style in (("fixed", "o"), ("threshold", "-s")):
-        pts = sorted((r["mean_shakes"], r["accuracy"]) for r in rows.values() if r["kind"] == kind)
-        ax.plot(*zip(*pts, strict=True), style, label=f"{kind} ({'n = 1..8' if kind == 'fixed' else 'tau swept'})")
-    for kind, marker in (("vote", "^"), ("random", "x"), ("learned", "*")):
-        for name, r in rows.items():
-            if r["kind"] == kind:
-                ax.plot(r["mean_shakes"], r["accuracy"], marker, markersize=16 if kind == "learned" else 9,
-                        label=name)
-    ax.set_xlabel("mean shakes per episode")
-    ax.set_ylabel("material accuracy")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "tradeoff.png", dpi=90)
-    plt.close(fig)
-
-    shown = [n for n in ("fixed-1", "fixed-8", "threshold-0.95", "vote-3", "learned") if n in rows]
-    fig, ax = plt.subplots(figsize=(8, 3.5))
-    width = 0.8 / len(shown)
-    for k, name in enumerate(shown):
-        acc = rows[name]["per_material_accuracy"]
-        ax.bar(np.arange(len(MATERIALS)) + k * width, [acc.get(m, np.nan) for m in MATERIALS], width, label=name)
-    ax.set_xticks(np.arange(len(MATERIALS)) + 0.4 - width / 2, MATERIALS, rotation=30)
-    ax.set_ylabel("accuracy")
-    ax.legend(fontsize=7, ncol=len(shown))
-    fig.tight_layout()
-    fig.savefig(out / "per_material.png", dpi=90)
-    plt.close(fig)
-
-    if "learned" in runs:
-        counts = {m: Counter() for m in MATERIALS}
-        for e in runs["learned"]:
-            for angle, freq, _ in e.commands:
-                counts[e.material][(angle, freq)] += 1
-        moves = sorted({k for c in counts.values() for k in c})
-        if moves:
-            grid = np.array([[counts[m][mv] for mv in moves] for m in MATERIALS], dtype=float)
-            grid /= np.maximum(grid.sum(axis=1, keepdims=True), 1)
-            fig, ax = plt.subplots(figsize=(max(4.5, 1.2 + 0.7 * len(moves)), 4))
-            ax.imshow(grid, cmap="viridis", vmin=0, vmax=1, aspect="auto")
-            ax.set_xticks(range(len(moves)), [f"{a:g} deg\n{f:g} Hz" for a, f in moves], fontsize=7)
-            ax.set_yticks(range(len(MATERIALS)), MATERIALS, fontsize=8)
-            ax.set_title("learned policy: share of shakes per movement", fontsize=9)
-            fig.tight_layout()
-            fig.savefig(out / "learned_actions.png", dpi=90)
-            plt.close(fig)
+def commands_by_material(episodes: list[Episode]) -> dict[str, Counter]:
+    """{material: Counter of (angle_deg, frequency_hz) -> shakes} over ``episodes``."""
+    counts: dict[str, Counter] = {}
+    for e in episodes:
+        for angle, freq, count in e.commands:
+            counts.setdefault(e.material, Counter())[(angle, freq)] += count
+    return counts
 
 
 def agent_env_kwargs(model: Path | None) -> dict:
@@ -183,6 +134,8 @@ def agent_env_kwargs(model: Path | None) -> dict:
 
 def _check_benchmark_data(env, data: Path) -> None:
     """Refuse a benchmark that would flatter: clips heard twice in an episode, or the core's own training clips."""
+    if not isinstance(env.backend, ReplayBackend):
+        raise SystemExit(f"the benchmark replays a dataset; this env's backend is {env.backend.name!r}")
     fresh = env.backend.repetitions()
     if fresh < env.shake_budget:
         raise SystemExit(f"{data} holds only {fresh} clips of some capsule's movement, fewer than the shake budget "
@@ -201,14 +154,16 @@ def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(prog="evaluate.py", description=__doc__.splitlines()[0])
     parser.add_argument("--model", type=Path, default=None, help="a train_agent.py model.zip (optional)")
     parser.add_argument("--out", type=Path, default=Path("runs/benchmark"))
-    parser.add_argument("--dataset", type=Path, default=None, help="replay dataset (default: recorded on first use)")
+    parser.add_argument("--dataset", type=Path, default=None,
+                        help="replay dataset (default: the plan's benchmark under --data-root, recorded if missing)")
+    parser.add_argument("--data-root", type=Path, default=DATA_ROOT, help="folder of the plan's datasets")
     parser.add_argument("--episodes-per-capsule", type=int, default=10)
     parser.add_argument("--capsules", default=None, help="comma-separated ids (default: all the dataset holds)")
     parser.add_argument("--noise-gains", default="0", help="comma-separated external noise gains, e.g. 0,0.05,0.1")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
-    data = args.dataset or ensure_dataset(BENCHMARK_DATA, BENCHMARK_DATA_SEED, handovers=BENCHMARK_HANDOVERS)
+    data = args.dataset or ensure_dataset(BENCHMARK, args.data_root)
     trained_with = agent_env_kwargs(args.model)
     results = {}
     for gain in (float(g) for g in args.noise_gains.split(",")):
@@ -223,9 +178,10 @@ def main(argv: list[str] | None = None) -> dict:
         result["verdict"] = verdict(result["policies"])
         out = args.out if gain == 0 else args.out / f"g{gain:g}"
         out.mkdir(parents=True, exist_ok=True)
+        learned = commands_by_material(runs["learned"]) if "learned" in runs else None
+        result["plotted"] = benchmark_plots(result, learned, out)  # the policies per_material.png compares
         (out / "benchmark.json").write_text(json.dumps(result, indent=2) + "\n")
         (out / "benchmark.md").write_text(markdown(result))
-        plots(result, runs, out)
         print(f"noise gain {gain:g}:\n{markdown(result)}")
         results[gain] = result
     return results

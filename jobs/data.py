@@ -1,0 +1,84 @@
+"""The data plan: which simulated datasets the main job trains and benchmarks on, and recording them on first use.
+
+The data stay apart: the shipped sensing core was trained on clips of seed :data:`SENSING_DATA_SEED`, the agent
+trains on seed :data:`AGENT_DATA_SEED` and the benchmark plays seed :data:`BENCHMARK_DATA_SEED`. The datasets
+live under a data root (default ``data/`` under the folder a job runs from)::
+
+    python -m jobs.data [--root data] [--only agent-train,benchmark] [--workers 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing
+from dataclasses import dataclass
+from pathlib import Path
+
+__all__ = ["AGENT", "BENCHMARK", "DATA_ROOT", "DATASETS", "PlannedDataset", "SENSING_DATA_SEED", "ensure_dataset",
+           "main"]
+
+DATA_ROOT = Path("data")  # relative to the folder a job runs from
+SENSING_DATA_SEED = 1  # data/sensing-train: python -m classifiers.train_default (see its docstring)
+AGENT_DATA_SEED = 2
+BENCHMARK_DATA_SEED = 3
+
+
+@dataclass(frozen=True)
+class PlannedDataset:
+    """A grid-protocol dataset of the plan (18 shakes per hand-over, 2 of each of the grid's 9 movements)."""
+
+    name: str
+    seed: int
+    handovers: int
+    why: str
+
+    def path(self, root: str | Path = DATA_ROOT) -> Path:
+        return Path(root) / self.name
+
+    def command(self, root: str | Path = DATA_ROOT) -> str:
+        """The command that records it by hand."""
+        return (f"python -m nico_shake_env.record --out {self.path(root)} --protocol grid --shakes 18 "
+                f"--handovers {self.handovers} --seed {self.seed} --workers 2")
+
+
+AGENT = PlannedDataset("agent-train", AGENT_DATA_SEED, 5,
+                       "3 hand-overs (1620 clips) let PPO memorise the training clips' beliefs: 0.95 accuracy on "
+                       "them, 0.90 on the benchmark's; 5 (2700 clips) close the gap")
+BENCHMARK = PlannedDataset("benchmark", BENCHMARK_DATA_SEED, 4,
+                           "8 clips of every (capsule, movement), so no policy of an 8-shake budget hears a clip twice")
+DATASETS = {d.name: d for d in (AGENT, BENCHMARK)}
+
+
+def ensure_dataset(planned: PlannedDataset, root: str | Path = DATA_ROOT, *, workers: int = 2) -> Path:
+    """Record ``planned`` under ``root`` from the simulator unless it is complete already (resumes a partial one).
+
+    The recorder runs in a child process, so the process that trains or benchmarks on the replayed clips never
+    loads the simulator (MuJoCo and the synthesis, about 70 MiB of its 1.5 GiB budget).
+    """
+    from nico_shake_env.record import record
+
+    path = planned.path(root)
+    child = multiprocessing.get_context("spawn").Process(
+        target=record, args=(path,), kwargs={"protocol": "grid", "shakes": 18, "handovers": planned.handovers,
+                                             "seed": planned.seed, "workers": workers}, name="nico-shake-recorder")
+    child.start()
+    child.join()
+    if child.exitcode != 0:
+        raise RuntimeError(f"recording {path} failed (exit code {child.exitcode}); the recorder's error is above")
+    return path
+
+
+def main(argv: list[str] | None = None) -> list[Path]:
+    parser = argparse.ArgumentParser(prog="python -m jobs.data", description="Record the main job's datasets.")
+    parser.add_argument("--root", type=Path, default=DATA_ROOT, help="folder of the datasets (default: %(default)s)")
+    parser.add_argument("--only", default=",".join(DATASETS), help="comma-separated (default: %(default)s)")
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args(argv)
+    names = args.only.split(",")
+    if unknown := sorted(set(names) - set(DATASETS)):
+        parser.error(f"--only: unknown datasets {unknown}; the plan has {list(DATASETS)}")
+    return [ensure_dataset(DATASETS[n], args.root, workers=args.workers) for n in names]
+
+
+if __name__ == "__main__":
+    main()

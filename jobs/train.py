@@ -1,0 +1,159 @@
+"""``python train_agent.py``: train a shaking policy on NicoShake-v0 with Stable-Baselines3.
+
+Defaults need nothing but the repository: PPO with ``hyperparams/ppo.yml`` (rl-zoo3's format, read from the
+folder the job runs in, or ``--conf-file``), the shipped sensing core, and the agent's replay dataset of the
+data plan (:mod:`jobs.data`), recorded from the simulator under ``--data-root`` on first use.
+
+Writes to ``--out``: ``model.zip``, ``best_model.zip`` (by the eval callback), ``config.json`` (the exact
+configuration), ``learning_curve.png``, ``checkpoints/`` and TensorBoard logs in ``tb/``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import json
+import time
+from pathlib import Path
+
+from .data import AGENT, DATA_ROOT, DATASETS, SENSING_DATA_SEED, ensure_dataset
+from .zoo import algo_kwargs, conf_file, normalize_kwargs, read_hyperparams
+
+__all__ = ["main", "train"]
+
+
+def train(
+    *,
+    algo: str = "ppo",
+    timesteps: int | None = None,
+    n_envs: int | None = None,
+    seed: int = 0,
+    backend: str = "replay",
+    dataset: str | Path | None = None,
+    data_root: str | Path | None = None,
+    conf: str | Path | None = None,
+    out: str | Path = "runs/agent",
+    env_kwargs: dict | None = None,
+    hyperparams: dict | None = None,
+    eval_freq: int = 10_000,
+    eval_episodes: int = 60,
+    progress_bar: bool = True,
+) -> Path:
+    """Train and save a model; returns the path of ``model.zip``.
+
+    ``conf``: an rl-zoo3 yml (default ``hyperparams/<algo>.yml`` where the job runs, if there); ``hyperparams``
+    override its entries. The replay dataset: ``dataset``, else ``env_kwargs``', else the plan's agent data under
+    ``data_root`` when given, else the yml's, else the plan's under ``data/``; the plan's are recorded if missing.
+    """
+    import torch
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+
+    import nico_shake_env  # noqa: F401  (registers NicoShake-v0)
+    from policies.learned import algo_class
+
+    from .callbacks import ShakeEvalCallback
+    from .plots import learning_curve
+
+    torch.set_num_threads(1)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    conf = conf if conf is not None else conf_file(algo)
+    params = {**read_hyperparams(conf), **(hyperparams or {})}
+    kwargs_of_algo = algo_kwargs(algo, params)  # an unknown hyperparameter fails now, before any data is recorded
+    yml_kwargs = params.pop("env_kwargs", None) or {}
+    kwargs = {**yml_kwargs, **(env_kwargs or {}), "backend": backend}
+    if backend == "replay":
+        # every folder is relative to where the job runs, as rl-zoo3 reads the yml's
+        root = DATA_ROOT if data_root is None else Path(data_root)
+        default = AGENT.path(root) if data_root is not None else yml_kwargs.get("dataset") or AGENT.path(root)
+        data = Path(dataset or (env_kwargs or {}).get("dataset") or default)
+        planned = next((d for d in DATASETS.values() if d.path(root).resolve() == data.resolve()), None)
+        if planned is not None:  # data of the plan: recorded on first use, resumed if interrupted
+            ensure_dataset(planned, root)
+        kwargs["dataset"] = str(data.resolve())
+    else:
+        kwargs.pop("dataset", None)
+    robot = backend == "nico"
+    if robot and (n_envs or 1) != 1:
+        raise ValueError("the real robot is one env: train with --n-envs 1 (and no separate evaluation env)")
+    n_envs = 1 if robot else n_envs or int(params.get("n_envs", 4))
+    timesteps = timesteps or int(float(params.get("n_timesteps", 2e5)))
+    policy = "MlpLstmPolicy" if algo == "recurrent-ppo" else params.get("policy", "MlpPolicy")
+    vec_cls = SubprocVecEnv if backend == "sim" else DummyVecEnv  # sim is slow: one process per env
+    env = make_vec_env("NicoShake-v0", n_envs=n_envs, seed=seed, env_kwargs=kwargs, vec_env_cls=vec_cls)
+    normalize = normalize_kwargs(params)
+    if normalize is not None:
+        env = VecNormalize(env, gamma=params.get("gamma", 0.99), **normalize)
+    model = algo_class(algo)(policy, env, seed=seed, device="cpu",
+                             tensorboard_log=str(out / "tb"), verbose=0, **kwargs_of_algo)
+    callbacks = [CheckpointCallback(max(50_000 // n_envs, 1), str(out / "checkpoints"), name_prefix="model")]
+    evaluation = None
+    if not robot:  # evaluating on the robot would need a second robot
+        eval_env = make_vec_env("NicoShake-v0", n_envs=1, seed=seed + 10_000, env_kwargs=kwargs)
+        if normalize is not None:  # statistics synced from the training env by EvalCallback
+            eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
+        evaluation = ShakeEvalCallback(eval_env, out, max(eval_freq // n_envs, 1), eval_episodes)
+        callbacks.append(evaluation)
+    start = time.perf_counter()
+    model.learn(total_timesteps=timesteps, callback=CallbackList(callbacks), progress_bar=progress_bar)
+    seconds = time.perf_counter() - start
+    path = out / "model.zip"
+    model.save(path)
+    if normalize is not None:
+        env.save(str(out / "vecnormalize.pkl"))  # LearnedPolicy applies it
+    config = {"algo": algo, "timesteps": timesteps, "n_envs": n_envs, "seed": seed, "env_id": "NicoShake-v0",
+              "env_kwargs": kwargs, "policy": policy, "conf_file": None if conf is None else str(conf),
+              "hyperparams": params, "train_seconds": seconds,
+              "data_seeds": {"sensing": SENSING_DATA_SEED, **{d.name: d.seed for d in DATASETS.values()}},
+              "eval_curve": evaluation.curve if evaluation else []}
+    (out / "config.json").write_text(json.dumps(config, indent=2) + "\n")
+    if evaluation and evaluation.curve:
+        learning_curve(evaluation.curve, out / "learning_curve.png")
+    env.close()
+    if evaluation:
+        evaluation.eval_env.close()
+    print(f"trained {algo} for {timesteps} steps in {seconds:.0f} s; model in {path}")
+    return path
+
+
+def _parse_pairs(items: list[str]) -> dict:
+    """``key=value`` pairs; values are Python literals where they parse, strings otherwise."""
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise SystemExit(f"--env-kwargs and --hyperparams take key=value pairs, got {item!r}")
+        try:
+            out[key] = ast.literal_eval(value)
+        except (ValueError, SyntaxError):
+            out[key] = value
+    return out
+
+
+def main(argv: list[str] | None = None) -> Path:
+    from policies.learned import ALGOS
+
+    parser = argparse.ArgumentParser(prog="train_agent.py", description=__doc__.splitlines()[0])
+    parser.add_argument("--algo", default="ppo", choices=ALGOS)
+    parser.add_argument("--timesteps", type=int, default=None, help="default: n_timesteps of the hyperparams")
+    parser.add_argument("--n-envs", type=int, default=None)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--backend", default="replay", choices=("replay", "sim", "nico"))
+    parser.add_argument("--dataset", type=Path, default=None,
+                        help="replay dataset (default: the plan's agent-train under --data-root, recorded if missing)")
+    parser.add_argument("--data-root", type=Path, default=None, help=f"folder of the plan's datasets ({DATA_ROOT})")
+    parser.add_argument("--conf-file", type=Path, default=None,
+                        help="rl-zoo3 hyperparameters (default: hyperparams/<algo>.yml here, if there)")
+    parser.add_argument("--out", type=Path, default=Path("runs/agent"))
+    parser.add_argument("--eval-freq", type=int, default=10_000)
+    parser.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--hyperparams", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="override hyperparams/<algo>.yml, e.g. n_steps=512 normalize=True")
+    parser.add_argument("--no-progress", action="store_true")
+    args = parser.parse_args(argv)
+    return train(algo=args.algo, timesteps=args.timesteps, n_envs=args.n_envs, seed=args.seed, backend=args.backend,
+                 dataset=args.dataset, data_root=args.data_root, conf=args.conf_file, out=args.out,
+                 env_kwargs=_parse_pairs(args.env_kwargs), hyperparams=_parse_pairs(args.hyperparams),
+                 eval_freq=args.eval_freq, progress_bar=not args.no_progress)
