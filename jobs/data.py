@@ -10,6 +10,7 @@ live under a data root (default ``data/`` under the folder a job runs from)::
 from __future__ import annotations
 
 import argparse
+import json
 import multiprocessing
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,9 +24,12 @@ AGENT_DATA_SEED = 2
 BENCHMARK_DATA_SEED = 3
 
 
+GRID_SHAKES = 72  # per hand-over: 8 of each of the grid's 9 movements, the whole 8-shake budget at any one
+
+
 @dataclass(frozen=True)
 class PlannedDataset:
-    """A grid-protocol dataset of the plan (18 shakes per hand-over, 2 of each of the grid's 9 movements)."""
+    """A grid-protocol dataset of the plan: :data:`GRID_SHAKES` shakes per hand-over."""
 
     name: str
     seed: int
@@ -37,35 +41,56 @@ class PlannedDataset:
 
     def command(self, root: str | Path = DATA_ROOT) -> str:
         """The command that records it by hand."""
-        return (f"python -m nico_shake_env.record --out {self.path(root)} --protocol grid --shakes 18 "
+        return (f"python -m nico_shake_env.record --out {self.path(root)} --protocol grid --shakes {GRID_SHAKES} "
                 f"--handovers {self.handovers} --seed {self.seed} --workers 2")
 
 
-AGENT = PlannedDataset("agent-train", AGENT_DATA_SEED, 5,
-                       "3 hand-overs (1620 clips) let PPO memorise the training clips' beliefs: 0.95 accuracy on "
-                       "them, 0.90 on the benchmark's; 5 (2700 clips) close the gap")
-BENCHMARK = PlannedDataset("benchmark", BENCHMARK_DATA_SEED, 4,
-                           "8 clips of every (capsule, movement), so no policy of an 8-shake budget hears a clip twice")
+AGENT = PlannedDataset("agent-train", AGENT_DATA_SEED, 3, "6480 clips: 3 recorded grasps of every capsule to train on")
+BENCHMARK = PlannedDataset("benchmark", BENCHMARK_DATA_SEED, 3,
+                           "6480 clips: 3 grasps of every capsule, the units the paired bootstrap resamples")
 DATASETS = {d.name: d for d in (AGENT, BENCHMARK)}
 
 
 def ensure_dataset(planned: PlannedDataset, root: str | Path = DATA_ROOT, *, workers: int = 2) -> Path:
     """Record ``planned`` under ``root`` from the simulator unless it is complete already (resumes a partial one).
 
-    The recorder runs in a child process, so the process that trains or benchmarks on the replayed clips never
-    loads the simulator (MuJoCo and the synthesis, about 70 MiB of its 1.5 GiB budget).
+    A folder recorded by another simulator version or protocol is moved aside (to ``<name>.old-<n>``, never
+    deleted) and recorded again, so stale data never stop the main job. The recorder runs in a child process,
+    so the process that trains or benchmarks on the replayed clips never loads the simulator (MuJoCo and the
+    synthesis, about 70 MiB of its 1.5 GiB budget).
     """
     from nico_shake_env.record import record
 
     path = planned.path(root)
+    if (stale := _stale(path, planned)) is not None:
+        aside = next(path.with_name(f"{path.name}.old-{n}") for n in range(1, 10_000)
+                     if not path.with_name(f"{path.name}.old-{n}").exists())
+        path.rename(aside)
+        print(f"{path} was recorded {stale}: moved aside to {aside}, recording it again")
     child = multiprocessing.get_context("spawn").Process(
-        target=record, args=(path,), kwargs={"protocol": "grid", "shakes": 18, "handovers": planned.handovers,
+        target=record, args=(path,), kwargs={"protocol": "grid", "shakes": GRID_SHAKES, "handovers": planned.handovers,
                                              "seed": planned.seed, "workers": workers}, name="nico-shake-recorder")
     child.start()
     child.join()
     if child.exitcode != 0:
         raise RuntimeError(f"recording {path} failed (exit code {child.exitcode}); the recorder's error is above")
     return path
+
+
+def _stale(path: Path, planned: PlannedDataset) -> str | None:
+    """How the dataset at ``path`` differs from ``planned`` (simulator version, shakes, seed), or None."""
+    from nico_shake_env import SIM_VERSION
+
+    meta = path / "dataset.json"
+    if not meta.is_file():
+        return None
+    info = json.loads(meta.read_text())
+    recorded = str(info.get("backend_settings", {}).get("sim_version"))
+    if recorded != SIM_VERSION:
+        return f"by simulator version {recorded}, not {SIM_VERSION}"
+    if (info.get("shakes"), info.get("seed")) != (GRID_SHAKES, planned.seed):
+        return f"with {info.get('shakes')} shakes per hand-over and seed {info.get('seed')}"
+    return None
 
 
 def main(argv: list[str] | None = None) -> list[Path]:

@@ -121,6 +121,7 @@ def record(
         "capsules": capsule_ids,
         "handovers": handovers,
         "shakes": len(episodes[0].commands) if episodes else 0,
+        "handover_holds": _movement_counts(episodes[0].commands) if episodes else {},
         "materials": list(MATERIALS),
         "physics": "every clip has its own physics (no event list is re-rendered)",
     })
@@ -142,6 +143,15 @@ def record(
     _BACKEND.close()
     _BACKEND = None
     return Path(out)
+
+
+def _movement_counts(commands: Sequence[ShakeCommand]) -> dict[str, int]:
+    """What one hand-over holds: clips per movement, keyed ``"<angle>deg-<frequency>Hz"``."""
+    counts: dict[str, int] = {}
+    for c in commands:
+        key = f"{c.angle_deg:g}deg-{c.frequency_hz:g}Hz"
+        counts[key] = counts.get(key, 0) + 1
+    return counts
 
 
 def _map(jobs: list, workers: int) -> Iterator:

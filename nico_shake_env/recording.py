@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Callable
 
 import numpy as np
 
@@ -30,22 +30,23 @@ def segments(bounds) -> tuple[tuple[int, int], ...]:
     return tuple((int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True))
 
 
-@dataclass(frozen=True)
 class Recording:
     """What the ears heard and what the arm did during one command.
 
     Attributes
     ----------
     audio : np.ndarray [shape=(samples, 2), dtype=float32]
-        Left and right ear.
+        Left and right ear. A backend may pass a function that reads it instead (with ``n_samples``): it is read
+        the first time ``audio`` or ``shake(i)`` is asked for, so a listener that knows a clip already
+        (``clip_ids``) never decodes it.
     sample_rate : int
     segments : tuple of (start, stop)
         One sample range per shake, in order, covering the audio.
+    command : ShakeCommand
     joints : dict of str -> np.ndarray [shape=(frames,)]
         Joint angles in degrees (e.g. ``"l_elbow_y"``, ``"l_wrist_z"``) at ``joint_times_s``.
     joint_times_s : np.ndarray [shape=(frames,)]
         Seconds from the start of the audio.
-    command : ShakeCommand
     capsule_id : str or None
         None where the backend does not know what it holds (the real robot).
     clip_ids : tuple of str or None
@@ -53,25 +54,49 @@ class Recording:
         what it computed from a clip). None for live audio or audio with noise mixed in.
     """
 
-    audio: np.ndarray
-    sample_rate: int
-    segments: tuple[tuple[int, int], ...]
-    command: ShakeCommand
-    joints: dict[str, np.ndarray] = field(default_factory=dict)
-    joint_times_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    capsule_id: str | None = None
-    clip_ids: tuple[str, ...] | None = None
+    __slots__ = ("_audio", "_read", "capsule_id", "clip_ids", "command", "joint_times_s", "joints", "n_samples",
+                 "sample_rate", "segments")
 
-    def __post_init__(self) -> None:
-        audio = self.audio
+    def __init__(self, audio: np.ndarray | Callable[[], np.ndarray], sample_rate: int,
+                 segments: tuple[tuple[int, int], ...], command: ShakeCommand, *,
+                 joints: dict[str, np.ndarray] | None = None, joint_times_s: np.ndarray | None = None,
+                 capsule_id: str | None = None, clip_ids: tuple[str, ...] | None = None,
+                 n_samples: int | None = None) -> None:
+        self._read, self._audio = (audio, None) if callable(audio) else (None, audio)
+        if self._audio is not None:
+            n_samples = len(self._audio)
+            self._check(self._audio)
+        elif n_samples is None:
+            raise ValueError("Recording with audio read later needs n_samples")
+        self.n_samples = int(n_samples)
+        self.sample_rate = sample_rate
+        self.segments = segments
+        self.command = command
+        self.joints = joints or {}
+        self.joint_times_s = np.zeros(0) if joint_times_s is None else joint_times_s
+        self.capsule_id = capsule_id
+        self.clip_ids = clip_ids
+        if len(segments) != command.count:
+            raise ValueError(f"Recording.segments has {len(segments)} ranges for {command.count} shakes")
+        for start, stop in segments:
+            if not 0 <= start < stop <= self.n_samples:
+                raise ValueError(f"Recording.segments range ({start}, {stop}) is outside 0..{self.n_samples}")
+
+    @staticmethod
+    def _check(audio: np.ndarray) -> None:
         if audio.ndim != 2 or audio.shape[1] != 2 or audio.dtype != np.float32:
             raise ValueError(f"Recording.audio must be float32 of shape (samples, 2), got {audio.dtype} "
                              f"{audio.shape}")
-        if len(self.segments) != self.command.count:
-            raise ValueError(f"Recording.segments has {len(self.segments)} ranges for {self.command.count} shakes")
-        for start, stop in self.segments:
-            if not 0 <= start < stop <= len(audio):
-                raise ValueError(f"Recording.segments range ({start}, {stop}) is outside 0..{len(audio)}")
+
+    @property
+    def audio(self) -> np.ndarray:
+        if self._audio is None:
+            audio = self._read()
+            self._check(audio)
+            if len(audio) != self.n_samples:
+                raise ValueError(f"Recording.audio read {len(audio)} samples where {self.n_samples} were announced")
+            self._audio, self._read = audio, None
+        return self._audio
 
     def shake(self, index: int) -> np.ndarray:
         """The audio of shake ``index``: float32 (samples, 2)."""

@@ -88,16 +88,24 @@ def test_replay_gives_back_the_recorded_samples(small):
     assert rec.sample_rate == 48000 and rec.capsule_id == "coins-2"
 
 
-def test_replay_is_deterministic_and_cycles_through_repetitions(small):
-    def clips(seed):
-        replay = ReplayBackend(small, seed=seed)
-        replay.load("rice-1")
-        return [replay.shake(ShakeCommand(0, 1.0, 1)).audio for _ in range(4)]
+def test_replay_episodes_are_one_hand_over_deterministic_and_cycle_through_its_repetitions(small):
+    ds = open_dataset(small)
+    handover_of = {r.clip_id: r.handover for r in ds.rows}
 
-    a, b = clips(3), clips(3)
-    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
-    distinct = {x.tobytes() for x in a}
-    assert len(distinct) == 4  # 2 hand-overs x 2 shakes at 0 degrees: each heard once before any repeats
+    def episode(seed, handover=None):
+        replay = ReplayBackend(small, seed=seed)
+        replay.load("rice-1", handover=handover)
+        recs = [replay.shake(ShakeCommand(0, 1.0, 1)) for _ in range(4)]
+        return replay.handover, [r.audio for r in recs], [r.clip_ids[0].split("/")[1] for r in recs]
+
+    (h, a, ids), (h2, b, _) = episode(3), episode(3)
+    assert h == h2 and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    assert {handover_of[c] for c in ids} == {h}  # a real episode never mixes two grasps
+    assert len(set(ids[:2])) == 2 and sorted(ids[2:]) == sorted(ids[:2])  # its 2 clips at 0 deg, then again
+    assert {episode(s)[0] for s in range(8)} == {0, 1}  # the hand-over is drawn from the generator
+    assert episode(0, handover=1)[0] == 1
+    with pytest.raises(ValueError, match=r"holds hand-overs \[0, 1\] of rice-1, not 5"):
+        episode(0, handover=5)
 
 
 def test_replay_errors_say_what_the_dataset_holds(small):
@@ -105,9 +113,9 @@ def test_replay_errors_say_what_the_dataset_holds(small):
     with pytest.raises(ValueError, match="holds: rice-1, coins-2"):
         replay.load("sand-3")
     replay.load("rice-1")
-    with pytest.raises(ValueError, match=r"nothing near.*\(0.0, 1.0\), \(90.0, 1.0\)"):
+    with pytest.raises(ValueError, match=r"capsule rice-1: nothing recorded near.*\(0.0, 1.0\), \(90.0, 1.0\)"):
         replay.shake(ShakeCommand(45, 1.0, 1))
-    with pytest.raises(ValueError, match="nothing near"):
+    with pytest.raises(ValueError, match="nothing recorded near"):
         replay.shake(ShakeCommand(0, 2.0, 1))
 
 
@@ -271,4 +279,4 @@ def test_import_refuses_two_files_with_one_stem(tmp_path):
 
 def test_replay_tells_its_simulator_version_and_fewest_repetitions(small):
     replay = ReplayBackend(small)
-    assert replay.sim_version == "1" and replay.repetitions() == 4  # 2 hand-overs x 2 shakes per movement
+    assert replay.sim_version == "1" and replay.repetitions() == 2  # 2 shakes per movement in a hand-over

@@ -28,12 +28,15 @@ class Backend(Protocol):
         The simulator version its audio comes from; None for robot or imported audio.
     capsule_ids : tuple of str
         The capsules it can be loaded with.
+    handover : int or None
+        The recorded hand-over being replayed; None where every ``load`` is a new grasp (simulator, robot).
     settings : dict
         What a dataset recorded from it, or a result computed on it, must say about it.
     """
 
     name: str
     sample_rate: int
+    handover: int | None
 
     @property
     def sim_version(self) -> str | None: ...
@@ -48,8 +51,11 @@ class Backend(Protocol):
         """Refuse, before any episode, commands it cannot serve (for ``capsule_ids``, default all): ValueError."""
 
     def load(self, capsule: Capsule | str, rng: np.random.Generator | None = None, *,
-             noise_gain: float | None = None) -> None:
-        """Hand ``capsule`` over; later draws come from ``rng``; external noise at ``noise_gain`` (None: unchanged)."""
+             noise_gain: float | None = None, handover: int | None = None) -> None:
+        """Hand ``capsule`` over; later draws come from ``rng``; external noise at ``noise_gain`` (None: unchanged).
+
+        ``handover``: replay plays that recorded hand-over (None: one drawn from ``rng``); a live backend makes a
+        new grasp whatever it is."""
 
     def shake(self, command: ShakeCommand) -> Recording:
         """Shake the loaded capsule as ``command`` says: one segment of audio per shake."""

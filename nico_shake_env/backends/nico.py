@@ -81,6 +81,7 @@ class NicoBackend:
     name = "nico"
     sample_rate = SAMPLE_RATE
     sim_version = None  # real audio
+    handover = None  # every load is a new grasp
     capsule_ids = tuple(c.id for c in CAPSULES)  # the paper's set, as labels for what the operator hands over
 
     def __init__(
@@ -147,7 +148,7 @@ class NicoBackend:
                                  f"{cfg.max_speed_deg_s[cfg.elbow]:.0f} deg/s in {cfg.source}: refused")
 
     def load(self, capsule_or_id: Capsule | str, rng: np.random.Generator | None = None, *,
-             noise_gain: float | None = None) -> None:
+             noise_gain: float | None = None, handover: int | None = None) -> None:
         """The handover: open the hand, ask the operator to put the capsule in, close the hand, raise it to the ear."""
         self._check_open()
         capsule_id = capsule_or_id.id if isinstance(capsule_or_id, Capsule) else str(capsule_or_id)

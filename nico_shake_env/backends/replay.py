@@ -1,12 +1,17 @@
 """Replaying a recorded dataset as if the robot were shaking: the backend agents train on.
 
-``shake(command)`` returns, for each of the command's shakes, a clip recorded for the loaded capsule at the
-nearest recorded movement. *Nearest* is lexicographic: first the recorded wrist angle closest to the
-command's, then, among those clips, the recorded frequency closest on a log scale; a command farther than
-``max_angle_deg`` or a factor ``max_frequency_ratio`` from anything recorded is an error that lists what the
-dataset holds. Among the repetitions of that movement the Generator draws without replacement, so a clip
-is not repeated within an episode (one ``load``) until all have been used. External noise is mixed in at
-``noise_gain`` as the simulator does.
+An episode is one recorded hand-over: ``load(capsule, rng)`` draws one of the capsule's hand-overs (or takes
+``handover=``) and plays only its clips, as a real episode never mixes two grasps. ``shake(command)``
+returns, for each of the command's shakes, a clip of that hand-over at the nearest recorded movement.
+*Nearest* is lexicographic: first the recorded wrist angle closest to the command's, then, among those clips,
+the recorded frequency closest on a log scale; a command farther than ``max_angle_deg`` or a factor
+``max_frequency_ratio`` from anything recorded is an error that lists what the dataset holds. Among the
+repetitions of that movement the Generator draws without replacement, so a clip is not repeated within an
+episode (one ``load``) until all have been used. External noise is mixed in at ``noise_gain`` as the
+simulator does.
+
+No audio is held: a clip is read when it is heard, and not at all by a listener that knows it already
+(``Recording.clip_ids``, read lazily), so a replay process's memory does not grow with its dataset.
 """
 
 from __future__ import annotations
@@ -25,9 +30,6 @@ from ..recording import Recording, segments
 
 __all__ = ["ReplayBackend"]
 
-_SHARED_CLIPS: dict[str, dict[int, np.ndarray]] = {}  # manifest sha256 -> clip index -> audio
-
-
 class ReplayBackend:
     """Clips of a dataset folder, served shake by shake.
 
@@ -39,9 +41,7 @@ class ReplayBackend:
     noise_gain, noise_dir :
         As for :class:`~nico_shake_env.backends.SimBackend`.
 
-    A capsule's clips are read (and checked) the first time it is loaded and then stay in memory, shared
-    by every ReplayBackend of the same dataset in the process (a ``DummyVecEnv`` of n envs holds one copy):
-    about 0.4 GB for a 1080-clip grid dataset.
+    ``handover`` is the recorded hand-over being played (after ``load``).
     """
 
     name = "replay"
@@ -68,12 +68,13 @@ class ReplayBackend:
         self._rng = np.random.default_rng(seed)
         self._max_angle = max_angle_deg
         self._max_ratio = max_frequency_ratio
-        self._by_capsule: dict[str, list[int]] = {}
+        self._by_capsule: dict[str, dict[int, list[int]]] = {}  # capsule -> hand-over -> row indices
         for i, row in enumerate(self.dataset.rows):
-            self._by_capsule.setdefault(row.capsule_id, []).append(i)
-        # keyed on the manifest: a dataset re-recorded into the same folder is not served stale
-        self._clips = _SHARED_CLIPS.setdefault(self.dataset.manifest_sha256, {})
+            self._by_capsule.setdefault(row.capsule_id, {}).setdefault(int(row.handover), []).append(i)
+        # clip keys carry the manifest: a dataset re-recorded into the same folder is never taken for the old one
+        self._key_prefix = self.dataset.manifest_sha256[:16]
         self._capsule: str | None = None
+        self.handover: int | None = None
         self._unused: dict[tuple[float, float], list[int]] = {}
 
     @property
@@ -95,20 +96,21 @@ class ReplayBackend:
         """Refuse commands that some capsule holds nothing near (naming them and what the dataset holds), and
         warn once about those that a neighbouring recorded movement serves."""
         far, near = {}, set()
-        for capsule_id in capsule_ids or self.capsule_ids:
-            movements = self._movements_of(capsule_id)
+        for capsule_id, handover in ((c, h) for c in capsule_ids or self.capsule_ids for h in self._handovers(c)):
+            movements = self._movements_of(capsule_id, handover)
             for command in commands:
                 try:
                     held = _nearest(movements, command, self._max_angle, self._max_ratio)
                 except ValueError:
-                    far.setdefault((command.angle_deg, command.frequency_hz), capsule_id)
+                    far.setdefault((command.angle_deg, command.frequency_hz), (capsule_id, handover))
                     continue
                 if held != (command.angle_deg, command.frequency_hz):
                     near.add(((command.angle_deg, command.frequency_hz), held))
         if far:
+            capsule_id, handover = next(iter(far.values()))
             raise ValueError(f"dataset {self.dataset.root} cannot serve the movements (angle_deg, frequency_hz) "
-                             f"{sorted(far)} (e.g. for {next(iter(far.values()))}): it holds "
-                             f"{sorted(self._movements_of(next(iter(far.values()))))}; give the env a grid of "
+                             f"{sorted(far)} (e.g. for {capsule_id}, hand-over {handover}): it holds "
+                             f"{sorted(self._movements_of(capsule_id, handover))}; give the env a grid of "
                              "those (angles=..., frequencies=...) or record them")
         key = (self.dataset.manifest_sha256, tuple(sorted(near)))
         if near and key not in ReplayBackend._warned:
@@ -118,36 +120,45 @@ class ReplayBackend:
                           f"nearest recorded one: {pairs}", stacklevel=2)
 
     def repetitions(self) -> int:
-        """The fewest clips any capsule holds of one movement: how many shakes of one command stay fresh."""
+        """The fewest clips any hand-over holds of one movement: how many shakes of one command stay fresh."""
         counts: dict[tuple, int] = {}
         for row in self.dataset.rows:
-            key = (row.capsule_id, row.angle_deg, row.frequency_hz)
+            key = (row.capsule_id, row.handover, row.angle_deg, row.frequency_hz)
             counts[key] = counts.get(key, 0) + 1
         return min(counts.values())
 
+    def handovers(self, capsule_id: str) -> tuple[int, ...]:
+        """The recorded hand-overs of ``capsule_id``."""
+        return tuple(self._handovers(capsule_id))
+
     def load(self, capsule_or_id: Capsule | str, rng: np.random.Generator | None = None, *,
-             noise_gain: float | None = None) -> None:
-        """Start an episode with ``capsule`` (an id the dataset holds)."""
+             noise_gain: float | None = None, handover: int | None = None) -> None:
+        """Start an episode with ``capsule`` (an id the dataset holds): hand-over ``handover``, or one drawn."""
         capsule_id = capsule_or_id.id if isinstance(capsule_or_id, Capsule) else capsule_or_id
+        held = self._handovers(capsule_id)
         if rng is not None:
             self._rng = rng
+        if handover is None:
+            handover = held[int(self._rng.integers(len(held)))]
+        elif handover not in held:
+            raise ValueError(f"dataset {self.dataset.root} holds hand-overs {held} of {capsule_id}, not {handover!r}")
         if noise_gain is not None:
             self.noise.gain = noise_gain
-        self._movements = self._movements_of(capsule_id)
-        self._capsule = capsule_id
+        self._movements = self._movements_of(capsule_id, handover)
+        self._capsule, self.handover = capsule_id, int(handover)
         self._unused = {}
         self._nearest: dict[tuple[float, float], tuple[float, float]] = {}
-        for i in self._by_capsule[capsule_id]:
-            if i not in self._clips:
-                self._clips[i] = self.dataset.audio(i)
 
-    def _movements_of(self, capsule_id: str) -> dict[tuple[float, float], list[int]]:
-        """The clip indices of ``capsule_id`` by recorded (angle_deg, frequency_hz)."""
+    def _handovers(self, capsule_id: str) -> list[int]:
         if capsule_id not in self._by_capsule:
             raise ValueError(f"dataset {self.dataset.root} has no clips of capsule {capsule_id!r}; it holds: "
                              f"{', '.join(self._by_capsule)}")
+        return sorted(self._by_capsule[capsule_id])
+
+    def _movements_of(self, capsule_id: str, handover: int) -> dict[tuple[float, float], list[int]]:
+        """The clip indices of one hand-over of ``capsule_id`` by recorded (angle_deg, frequency_hz)."""
         movements: dict[tuple[float, float], list[int]] = {}
-        for i in self._by_capsule[capsule_id]:
+        for i in self._by_capsule[capsule_id][handover]:
             row = self.dataset.rows[i]
             movements.setdefault((row.angle_deg, row.frequency_hz), []).append(i)
         return movements
@@ -167,24 +178,28 @@ class ReplayBackend:
         if self._capsule is None:
             raise RuntimeError("ReplayBackend.shake called before load(capsule)")
         key = self._movement(command)
-        clips = self._clips
-        parts, chosen = [], []
+        chosen = []
         for _ in range(command.count):
             pool = self._unused.get(key)
             if not pool:  # every repetition has been heard: start over
                 pool = self._unused[key] = list(self._movements[key])
             chosen.append(pool.pop(int(self._rng.integers(len(pool)))))
-            parts.append(clips[chosen[-1]])
-        audio = np.concatenate(parts) if len(parts) > 1 else parts[0].copy()
-        audio = self.noise.mix(audio, self._rng, self.sample_rate)
-        bounds = np.cumsum([0] + [len(p) for p in parts])
+        rows = [self.dataset.rows[i] for i in chosen]
+        bounds = np.cumsum([0] + [row.n_samples for row in rows])
+
+        def read() -> np.ndarray:
+            parts = [self.dataset.audio(i) for i in chosen]
+            return np.ascontiguousarray(np.concatenate(parts) if len(parts) > 1 else parts[0], dtype=np.float32)
+
+        mixed = self.noise.gain > 0
         return Recording(
-            audio=np.ascontiguousarray(audio, dtype=np.float32),
+            audio=self.noise.mix(read(), self._rng, self.sample_rate) if mixed else read,
             sample_rate=self.sample_rate,
             segments=segments(bounds),
             command=command,
             capsule_id=self._capsule,
-            clip_ids=None if self.noise.gain > 0 else tuple(self.dataset.rows[i].clip_id for i in chosen),
+            clip_ids=None if mixed else tuple(f"{self._key_prefix}/{row.clip_id}" for row in rows),
+            n_samples=int(bounds[-1]),
         )
 
     def render(self) -> None:
@@ -192,7 +207,7 @@ class ReplayBackend:
         return None
 
     def close(self) -> None:
-        self._capsule = None
+        self._capsule = self.handover = None
 
 
 def _nearest(movements, command: ShakeCommand, max_angle: float, max_ratio: float) -> tuple[float, float]:

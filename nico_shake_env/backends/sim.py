@@ -85,6 +85,7 @@ class SimBackend:
         self.timings: dict[str, float] = {}  # wall seconds per stage of the last shake (for benchmarks)
 
     sim_version = SIM_VERSION
+    handover = None  # every load is a new grasp
     capsule_ids = tuple(c.id for c in CAPSULES)
 
     @property
@@ -101,7 +102,7 @@ class SimBackend:
         return self._state.capsule if self._state else None
 
     def load(self, capsule_or_id: Capsule | str, rng: np.random.Generator | None = None, *,
-             noise_gain: float | None = None) -> None:
+             noise_gain: float | None = None, handover: int | None = None) -> None:
         """Hand ``capsule`` to the robot: a new grasp, new grain arrangement and new draws from ``rng``."""
         capsule = get_capsule(capsule_or_id)
         if rng is not None:

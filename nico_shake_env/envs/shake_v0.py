@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import hashlib
 import itertools
 import math
 import numbers
@@ -74,9 +75,11 @@ class NicoShakeEnv(gym.Env, EzPickle):
     ## Starting State
 
     ``reset`` hands a capsule to the robot: ``options["capsule"]`` or one drawn uniformly from ``capsules``
-    with the env's ``np_random``; with ``noise_gain=(low, high)`` the episode's noise gain is drawn uniformly
-    from that range with the same generator (``info["noise_gain"]``). The sensing core starts from its prior
-    (uniform materials, the training set's mean weight).
+    with the env's ``np_random``; a replay backend plays one recorded hand-over of it, ``options["handover"]``
+    or one drawn with the same generator (``info["handover"]``; None on the live backends). With
+    ``noise_gain=(low, high)`` the episode's noise gain is drawn uniformly from that range with the same
+    generator (``info["noise_gain"]``). The sensing core starts from its prior (uniform materials, the training
+    set's mean weight).
 
     ## Episode End
 
@@ -166,7 +169,8 @@ class NicoShakeEnv(gym.Env, EzPickle):
         self._max_seconds = self.shake_budget / min(c.frequency_hz for c in self.commands)
         self._done = True
         self._last: Recording | None = None
-        self._encoded: dict[str, object] = {}  # shake embeddings of replayed clips, by clip id
+        # shake embeddings of replayed clips by clip key, shared by every env of this process with these weights
+        self._encoded = _ENCODED.setdefault(_weights_key(self.sensing), {})
 
     # ---- the action grid ---------------------------------------------------------------------------------
     def decode_action(self, action: int) -> ShakeCommand | None:
@@ -193,7 +197,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
         self._capsule = _known_capsule(capsule_id)
         low, high = self.noise_range
         self._noise_gain = float(self.np_random.uniform(low, high)) if high > low else low
-        self.backend.load(capsule_id, rng=self.np_random, noise_gain=self._noise_gain)
+        self.backend.load(capsule_id, rng=self.np_random, noise_gain=self._noise_gain, handover=options.get("handover"))
         self._belief = self.sensing.reset()
         self._shakes = 0
         self._seconds = 0.0
@@ -297,8 +301,20 @@ class NicoShakeEnv(gym.Env, EzPickle):
             "shakes": self._shakes,
             "seconds": float(self._seconds),
             "noise_gain": self._noise_gain,
+            "handover": self.backend.handover,
             **terms,
         }
+
+
+_ENCODED: dict[str, dict[str, object]] = {}  # sensing weights' sha256 -> clip key -> shake embedding
+
+
+def _weights_key(core) -> str:
+    """The sha256 of a sensing core's weights: cores copied from one checkpoint share their clips' embeddings."""
+    digest = hashlib.sha256()
+    for tensor in core.model.state_dict().values():
+        digest.update(tensor.detach().cpu().numpy().tobytes())
+    return digest.hexdigest()
 
 
 def _known_capsule(capsule_id: str):
