@@ -21,7 +21,6 @@ __all__ = [
     "load_checkpoint",
     "load_network",
     "save_checkpoint",
-    "sim_version",
 ]
 
 CHECKPOINT_FORMAT = 1
@@ -33,13 +32,6 @@ class CheckpointMismatchError(ValueError):
     def __init__(self, field: str, saved, expected) -> None:
         super().__init__(f"checkpoint {field} differ: saved {saved!r}, expected {expected!r}")
         self.field = field
-
-
-def sim_version() -> str:
-    """The simulator's version string (``nico_shake_env.SIM_VERSION``, "0" where it has none)."""
-    import nico_shake_env
-
-    return str(getattr(nico_shake_env, "SIM_VERSION", "0"))
 
 
 def fingerprint(data_sha256: str | None = None, sim: str | None = None) -> dict:

@@ -1,4 +1,4 @@
-"""Dataset folders (``nico_shake_env.dataset``) as plain clips for :mod:`classifiers.train`."""
+"""Dataset folders (``nico_shake_env.dataset``) as plain :class:`~classifiers.clips.Clip` s."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .train import Clip
+from .clips import Clip
 
 __all__ = ["LoadedData", "load_clips"]
 

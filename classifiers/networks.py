@@ -121,10 +121,6 @@ class PaperNet(nn.Module):
         out = self.head(_run_packed(self.rnns, self.norm(x), lengths))
         return out.squeeze(1) if self.is_regressor else out
 
-    def predict_grams(self, x: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
-        """Weight in grams (B,) (regressor only)."""
-        return self.scale.to_grams(self.forward(x, lengths))
-
 
 class PaperMaterialNet(PaperNet):
     """The paper's material network: GRU 491 -> GRU 99 -> dense softmax over 10 (returns logits)."""
@@ -135,7 +131,7 @@ class PaperMaterialNet(PaperNet):
 
 
 class PaperWeightNet(PaperNet):
-    """The paper's weight network: LSTM 376 -> LSTM 69 -> dense linear (grams via :meth:`predict_grams`)."""
+    """The paper's weight network: LSTM 376 -> LSTM 69 -> dense linear (grams through ``self.scale``)."""
 
     def __init__(self, n_features: int = 27, hidden: tuple[int, int] = (376, 69), cell: str = "lstm") -> None:
         super().__init__(n_features, hidden, 1, cell)

@@ -5,12 +5,14 @@ Per split: the material network (GRU 491 -> GRU 99, 21 MFCC) and the weight netw
 tested on the held-out clips. The paper's split is 1000 training and 80 test clips of its 1080; a smaller
 dataset keeps those proportions. The early-stopping validation clips are carved out of the training side
 (as many as the test side holds), so the test clips never steer training. ``--split handover`` holds out
-whole hand-overs (at most one per capsule) instead of random clips.
+whole hand-overs (one per capsule first, never a capsule's last) instead of random clips.
 
-Writes to ``--out``: ``results.json``, ``table1_confusion.{md,csv}``, ``table2_weight.{md,csv}``,
-``confusion.png``; with ``--noise-sweep`` also ``noise_sweep.{md,csv,png}`` (test clips mixed with external
-noise at gain g = 0 ... 0.3 as the paper's Fig. 4); with ``--tpe N`` an Optuna TPE search over the paper's
-space, resumable from ``tpe.sqlite3``, written to ``tpe.json``.
+Writes to ``--out``: ``results.json`` (accuracy and weight MAE per split with 95% intervals, per class and
+per material; the confusion matrix over all splits as row shares and as test-clip counts),
+``table1_confusion.{md,csv}``, ``table2_weight.{md,csv}``, ``confusion.png``; with ``--noise-sweep`` also
+``noise_sweep.{md,csv,png}`` (test clips mixed with external noise at gain g = 0 ... 0.3 as the paper's
+Fig. 4); with ``--tpe N`` an Optuna TPE search over the paper's space, resumable from ``tpe.sqlite3``,
+written to ``tpe.json``.
 """
 
 from __future__ import annotations
@@ -20,15 +22,16 @@ import csv
 import json
 import math
 import time
-from collections import Counter
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from .clips import featurize
 from .data import LoadedData, load_clips
 from .features import FeatureSettings
-from .train import featurize, predict_paper, train_paper
+from .splits import split_by_handover
+from .train_paper import predict_paper, train_paper
 
 __all__ = ["NOISE_GAINS", "main", "make_split", "split_sizes"]
 
@@ -46,17 +49,18 @@ def split_sizes(n: int) -> tuple[int, int]:
 
 def make_split(data: LoadedData, mode: str, rng: np.random.Generator, fold: int = 0
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Indices (train, val, test). ``mode``: "random" clips, "handover" (whole groups, one per capsule), or
-    "recording" (leave one group out: fold ``fold`` tests group ``fold``, one random other group validates)."""
+    """Indices (train, val, test). ``mode``: "random" clips, "handover" (whole groups, one per capsule first,
+    by :func:`~classifiers.splits.split_by_handover`), or "recording" (leave one group out: fold ``fold`` tests
+    group ``fold``, one random other group validates)."""
     n = len(data.clips)
+    groups = np.array([c.group for c in data.clips])
     if mode == "recording":
-        names = sorted({c.group for c in data.clips})
+        names = sorted(set(groups))
         test_group = names[fold % len(names)]
         others = [g for g in names if g != test_group]
         val_group = others[int(rng.integers(len(others)))]
-        of = np.array([c.group for c in data.clips])
-        return (np.flatnonzero((of != test_group) & (of != val_group)), np.flatnonzero(of == val_group),
-                np.flatnonzero(of == test_group))
+        return (np.flatnonzero((groups != test_group) & (groups != val_group)), np.flatnonzero(groups == val_group),
+                np.flatnonzero(groups == test_group))
     n_train, n_test = split_sizes(n)
     if mode == "random":
         perm = rng.permutation(n)
@@ -64,36 +68,10 @@ def make_split(data: LoadedData, mode: str, rng: np.random.Generator, fold: int 
         return rest[n_test:], rest[:n_test], test
     if mode != "handover":
         raise ValueError(f"split must be 'random', 'handover' or 'recording', got {mode!r}")
-    groups: dict[str, list[int]] = {}
-    for i, c in enumerate(data.clips):
-        groups.setdefault(c.group, []).append(i)
-    capsule_of = {g: data.capsules[idx[0]] for g, idx in groups.items()}
-    names = [sorted(groups)[i] for i in rng.permutation(len(groups))]
-
-    def take(pool: list[str], target: int) -> list[str]:
-        """Groups of ``pool`` up to ``target`` clips, one per capsule first, never a capsule's last group in
-        the pool: every capsule tested or validated keeps a hand-over to train on."""
-        left = Counter(capsule_of[g] for g in pool)
-        chosen, caps, count = [], set(), 0
-        for one_per_capsule in (True, False):
-            for g in pool:
-                if count >= target:
-                    break
-                capsule = capsule_of[g]
-                if g in chosen or left[capsule] < 2 or (one_per_capsule and capsule in caps):
-                    continue
-                chosen.append(g)
-                caps.add(capsule)
-                left[capsule] -= 1
-                count += len(groups[g])
-        return chosen
-
-    test_groups = take(names, n_test)
-    rest = [g for g in names if g not in test_groups]
-    val_groups = take(rest, n_test) if len(rest) > 1 else []
-    train_groups = [g for g in rest if g not in val_groups]
-    idx = lambda gs: np.array([i for g in gs for i in groups[g]], dtype=int)  # noqa: E731
-    return idx(train_groups), idx(val_groups), idx(test_groups)
+    capsules = np.asarray(data.capsules)
+    rest, test = split_by_handover(groups, capsules, rng, n_test)
+    train, val = split_by_handover(groups[rest], capsules[rest], rng, n_test)
+    return rest[train], rest[val], test
 
 
 def _ci95(values: list[float]) -> list[float | None]:
@@ -125,7 +103,7 @@ def _finite(obj):
 
 
 def _mixed(clips, idx, gain: float, seed: int) -> list:
-    from nico_shake_env.audio.noise import NoiseBank, mix_external
+    from nico_shake_env.audio.mixing import NoiseBank, mix_external
 
     if gain == 0:
         return [clips[i] for i in idx]
@@ -328,7 +306,7 @@ def main(argv: list[str] | None = None) -> dict:
         "features": {"material": fs_mat.to_dict(), "weight": fs_wgt.to_dict()},
         "material": {"accuracy": _summary(acc)["mean"], "accuracy_ci95": _ci95(acc), "accuracy_per_split": acc,
                      "per_class_accuracy": {m: _summary(v)["mean"] for m, v in per_class.items()},
-                     "confusion": conf.tolist()},
+                     "confusion": conf.tolist(), "confusion_counts": conf_counts.astype(int).tolist()},
         "weight": {"mae_g": _summary(mae)["mean"], "mae_g_ci95": _ci95(mae), "mae_g_per_split": mae,
                    "baseline_mae_g": _summary(base)["mean"], "baseline_mae_g_ci95": _ci95(base),
                    "per_material_mae_g": {m: _summary(v)["mean"] for m, v in per_mat_mae.items()}},

@@ -14,7 +14,7 @@ from nico_shake_env.capsules import MATERIALS
 
 from .data import load_clips
 from .sensing import SensingCore
-from .train import evaluate_streaming
+from .train_streaming import evaluate_streaming
 
 __all__ = ["main"]
 

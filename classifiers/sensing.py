@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from math import gcd
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from nico_shake_env.audio.resample import resample
 from nico_shake_env.capsules import CAPSULES, MATERIALS
 
 from .checkpoint import load_checkpoint, load_network, save_checkpoint
@@ -18,8 +19,8 @@ from .networks import StreamingNet
 
 __all__ = ["DEFAULT_CHECKPOINT", "TRAIN_DEFAULT_COMMAND", "Belief", "SensingCore"]
 
-DEFAULT_CHECKPOINT = Path(__file__).parent / "checkpoints" / "default.pt"
-TRAIN_DEFAULT_COMMAND = ".venv/bin/python -m classifiers.train_default --data DIR"
+DEFAULT_CHECKPOINT = resources.files(__package__) / "checkpoints" / "default.pt"  # package data, shipped by hand
+TRAIN_DEFAULT_COMMAND = ".venv/bin/python -m classifiers.train_default --data DIR --out PT"
 
 _CAPSULE_WEIGHTS = np.array([c.weight_g for c in CAPSULES])
 
@@ -53,27 +54,6 @@ class Belief:
             weight_std_g=float(_CAPSULE_WEIGHTS.std() if weight_std_g is None else weight_std_g),
         )
 
-    @property
-    def material(self) -> str:
-        """The most probable material."""
-        return MATERIALS[int(np.argmax(self.probs))]
-
-    @property
-    def confidence(self) -> float:
-        return float(np.max(self.probs))
-
-
-def resample(audio: np.ndarray, sample_rate: int, target_rate: int) -> np.ndarray:
-    """Polyphase resampling of (n, channels) audio to ``target_rate`` (identity when equal)."""
-    if sample_rate == target_rate:
-        return audio
-    if int(sample_rate) != sample_rate or sample_rate <= 0:
-        raise ValueError(f"sample_rate must be a positive integer, got {sample_rate!r}")
-    from scipy.signal import resample_poly
-
-    g = gcd(int(sample_rate), int(target_rate))
-    return resample_poly(audio, target_rate // g, int(sample_rate) // g, axis=0).astype(np.float32)
-
 
 class SensingCore:
     """Streaming material and weight belief over the shakes of one episode.
@@ -104,7 +84,7 @@ class SensingCore:
         self.labels = tuple(labels)
         self.fingerprint = dict(fingerprint or {})
         self._state: torch.Tensor | None = None
-        self._belief = self.prior()
+        self._shakes = 0
 
     # ---- persistence -------------------------------------------------------------------------------------
     @classmethod
@@ -121,12 +101,9 @@ class SensingCore:
 
     @classmethod
     def load_default(cls) -> SensingCore:
-        """The shipped ``classifiers/checkpoints/default.pt``."""
-        if not DEFAULT_CHECKPOINT.is_file():
-            raise FileNotFoundError(
-                f"no shipped sensing checkpoint at {DEFAULT_CHECKPOINT}; make it with `{TRAIN_DEFAULT_COMMAND}` "
-                "(DIR: a dataset folder from the recordings pipeline)")
-        return cls.load(DEFAULT_CHECKPOINT)
+        """The shipped core: ``checkpoints/default.pt``, package data of the installed package."""
+        with resources.as_file(DEFAULT_CHECKPOINT) as path:
+            return cls.load(path)
 
     def save(self, path: str | Path, *, metrics: dict | None = None) -> Path:
         """Write the core with its ``fingerprint`` (what it was trained on) kept as it is."""
@@ -140,15 +117,10 @@ class SensingCore:
         scale = self.model.scale
         return Belief.prior(float(scale.mean_g), float(scale.std_g), len(self.labels))
 
-    @property
-    def belief(self) -> Belief:
-        return self._belief
-
     def reset(self) -> Belief:
         """Start a new episode (a new capsule): forget all shakes."""
-        self._state = None
-        self._belief = self.prior()
-        return self._belief
+        self._state, self._shakes = None, 0
+        return self.prior()
 
     def frames(self, audio: np.ndarray, sample_rate: int = 48_000) -> np.ndarray:
         """Features of one shake: (n, 2) stereo or (n,) mono audio -> (frames, F) float32."""
@@ -171,8 +143,8 @@ class SensingCore:
         """:meth:`update` from a shake's embedding (from :meth:`encode`)."""
         with torch.inference_mode():
             self._state, logits, mean_z, log_std_z = self.model.step(embedding[None], self._state)
-        self._belief = self._to_belief(logits[0], mean_z[0], log_std_z[0], self._belief.shakes + 1)
-        return self._belief
+        self._shakes += 1
+        return self._to_belief(logits[0], mean_z[0], log_std_z[0], self._shakes)
 
     def predict_offline(self, clips: list[np.ndarray], sample_rate: int = 48_000) -> Belief:
         """The belief after hearing ``clips`` in order, computed at once (does not touch the streaming state)."""

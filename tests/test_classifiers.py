@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 
@@ -22,8 +23,13 @@ from classifiers import (
     mfcc,
 )
 from classifiers import sensing as sensing_mod
-from classifiers.train import evaluate_streaming, expected_calibration_error, train_streaming
+from classifiers.clips import Clip
+from classifiers.data import LoadedData
+from classifiers.paper import make_split
+from classifiers.splits import split_by_handover
+from classifiers.train_streaming import evaluate_streaming, expected_calibration_error, train_streaming
 from nico_shake_env.capsules import MATERIALS
+from nico_shake_env.version import SIM_VERSION
 
 torch.set_num_threads(1)
 
@@ -32,7 +38,7 @@ CAPSULES_SMALL = ["coins-1", "coins-3", "rice-1", "rice-3", "sand-1", "sand-3"]
 
 @pytest.fixture(scope="module")
 def sim_clips():
-    from classifiers.simdata import make_sim_clips
+    from simclips import make_sim_clips
 
     return make_sim_clips(CAPSULES_SMALL, handovers=2, shakes=6, seed=3)  # ego noise and background on
 
@@ -180,12 +186,10 @@ def test_load_default_missing_names_the_command(tmp_path, monkeypatch):
 
 
 def test_shipped_checkpoint_matches_current_code():
-    from classifiers.checkpoint import sim_version
-
     if not sensing_mod.DEFAULT_CHECKPOINT.is_file():
         pytest.skip(f"no shipped checkpoint yet ({sensing_mod.TRAIN_DEFAULT_COMMAND} makes it)")
     core = SensingCore.load_default()
-    assert core.fingerprint["sim_version"] == sim_version()
+    assert core.fingerprint["sim_version"] == SIM_VERSION
     assert core.features == FeatureSettings(sample_rate=core.features.sample_rate)
 
 
@@ -205,7 +209,7 @@ def test_short_training_learns(sim_clips):
 
 
 def test_paper_command_on_tiny_dataset(sim_clips, tmp_path):
-    pytest.importorskip("nico_shake_env.dataset")
+    from classifiers.paper import main, split_sizes
     from nico_shake_env.dataset import DatasetWriter
 
     root = tmp_path / "ds"
@@ -216,25 +220,44 @@ def test_paper_command_on_tiny_dataset(sim_clips, tmp_path):
         writer.add(c.audio, 48_000, clip_id=f"c{i:03d}", capsule_id=capsule, material=MATERIALS[c.material],
                    weight_g=c.weight_g, handover=int(handover), shake_index=i % 6, angle_deg=0.0,
                    frequency_hz=1.0, backend="sim", group=c.group)
-    from classifiers.paper import main, split_sizes
-
     assert split_sizes(1080) == (1000, 80) and split_sizes(2000) == (1000, 80) and split_sizes(72) == (67, 5)
     out = tmp_path / "out"
-    main(["--data", str(root), "--out", str(out), "--splits", "1", "--max-epochs", "1", "--split", "handover",
-          "--quiet"])
+    main(["--data", str(root), "--out", str(out), "--splits", "2", "--max-epochs", "4", "--quiet"])
     res = json.loads((out / "results.json").read_text())
-    assert 0.0 <= res["material"]["accuracy"] <= 1.0
-    assert set(res["material"]["per_class_accuracy"]) == set(MATERIALS)
-    assert res["weight"]["mae_g"] > 0 and res["weight"]["baseline_mae_g"] > 0
-    for name in ("table1_confusion.md", "table1_confusion.csv", "table2_weight.md", "table2_weight.csv",
-                 "confusion.png"):
+    assert (res["clips"], res["splits"], res["split"], res["labels"]) == (72, 2, "random", list(MATERIALS))
+    assert res["split_sizes"] == {"train": 62, "val": 5, "test": 5}
+    material, weight = res["material"], res["weight"]
+    assert len(material["accuracy_per_split"]) == len(weight["mae_g_per_split"]) == 2
+    assert material["accuracy"] == pytest.approx(np.mean(material["accuracy_per_split"]))
+    assert material["accuracy"] > 0.6  # chance: 1/3 (three materials); 0.9 to 1.0 over seeds 0-9
+    assert None not in material["accuracy_ci95"] and weight["mae_g"] > 0 and weight["baseline_mae_g"] > 0
+    counts, shares = np.array(material["confusion_counts"]), np.array(material["confusion"])
+    assert counts.shape == shares.shape == (len(MATERIALS), len(MATERIALS)) and counts.sum() == 2 * 5
+    tested = counts.sum(1) > 0
+    np.testing.assert_allclose(shares.sum(1), tested.astype(float))
+    np.testing.assert_allclose(shares[tested], counts[tested] / counts[tested].sum(1, keepdims=True))
+    assert [material["per_class_accuracy"][m] is not None for m in MATERIALS] == tested.tolist()
+    present = [MATERIALS[k] for k in sorted({c.material for c in sim_clips})]
+    table1 = list(csv.reader((out / "table1_confusion.csv").read_text().splitlines()))
+    assert table1[0] == ["true \\ predicted", *present] and [r[0] for r in table1[1:]] == present
+    table2 = list(csv.reader((out / "table2_weight.csv").read_text().splitlines()))
+    assert [r[0] for r in table2[1:]] == [*present, "all", "guess the mean"]
+    for name in ("table1_confusion.md", "table2_weight.md", "confusion.png"):
         assert (out / name).is_file(), name
 
 
+def test_split_by_handover_holds_out_one_handover_of_each_capsule_that_has_two():
+    groups = ["a/h0"] * 3 + ["a/h1"] * 3 + ["b/h0"] * 2 + ["c/h0", "c/h1", "c/h2"]
+    capsules = [g.split("/")[0] for g in groups]
+    for seed in range(5):
+        kept, held = split_by_handover(groups, capsules, np.random.default_rng(seed))
+        assert sorted([*kept, *held]) == list(range(len(groups)))
+        held_groups = {groups[i] for i in held}
+        assert sorted(g.split("/")[0] for g in held_groups) == ["a", "c"]  # b has a single hand-over
+        assert not held_groups & {groups[i] for i in kept}
+
+
 def test_leave_one_recording_out_keeps_every_recording_whole():
-    from classifiers.data import LoadedData
-    from classifiers.paper import make_split
-    from classifiers.train import Clip
 
     groups = [f"rec{g}" for g in range(5) for _ in range(3)]
     clips = [Clip(np.zeros((10, 2), np.float32), i % 2, float("nan"), g) for i, g in enumerate(groups)]
@@ -251,9 +274,6 @@ def test_leave_one_recording_out_keeps_every_recording_whole():
 
 
 def test_handover_split_holds_out_whole_handovers_and_trains_on_every_tested_capsule():
-    from classifiers.data import LoadedData
-    from classifiers.paper import make_split
-    from classifiers.train import Clip
 
     capsules = [f"cap{c}" for c in range(30) for _ in range(2) for _ in range(18)]  # the paper: 30 x 2 x 18
     groups = [f"cap{c}/h{h}" for c in range(30) for h in range(2) for _ in range(18)]

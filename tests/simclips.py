@@ -1,4 +1,4 @@
-"""Clips straight from the simulator, for tests, benchmarks and quick experiments without a dataset folder."""
+"""Clips straight from the simulator, for tests without a dataset folder: ``from simclips import make_sim_clips``."""
 
 from __future__ import annotations
 
@@ -6,23 +6,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from classifiers.clips import Clip
 from nico_shake_env.backends.sim import SimBackend
 from nico_shake_env.capsules import MATERIALS, get_capsule
 from nico_shake_env.commands import ShakeCommand
+from nico_shake_env.recording import loudest_window
 
-from .train import Clip
-
-__all__ = ["loudest_window", "make_sim_clips"]
-
-
-def loudest_window(audio: np.ndarray, n: int, hop: int = 480) -> np.ndarray:
-    """The ``n`` consecutive samples of (m, 2) ``audio`` with the most energy (all of it when m <= n)."""
-    if len(audio) <= n:
-        return audio
-    energy = np.concatenate([[0.0], np.cumsum(np.square(audio, dtype=np.float64).sum(1))])
-    starts = np.arange(0, len(audio) - n + 1, hop)
-    best = int(starts[np.argmax(energy[starts + n] - energy[starts])])
-    return audio[best: best + n]
+__all__ = ["make_sim_clips"]
 
 
 def make_sim_clips(capsule_ids: Sequence[str], *, handovers: int = 2, shakes: int = 6, seed: int = 0,
@@ -33,7 +23,7 @@ def make_sim_clips(capsule_ids: Sequence[str], *, handovers: int = 2, shakes: in
     Returns
     -------
     list of :class:`Clip` with ``group = "<capsule>/h<handover>"``; audio float32 (n, 2) at 48 kHz, trimmed
-    to its loudest ``clip_s`` seconds (None: the whole shake).
+    to its loudest ``clip_s`` seconds as the recorder trims (None: the whole shake).
     """
     backend = SimBackend(seed, ego_noise=ego_noise, background=background)
     out = []

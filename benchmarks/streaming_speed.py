@@ -1,6 +1,6 @@
-"""Milliseconds per streaming update (features included) on one CPU thread.
+"""Milliseconds per streaming update of the sensing core (features included) on one CPU thread.
 
-    .venv/bin/python -m classifiers.bench_streaming [--checkpoint PATH] [--repeats 300]
+    .venv/bin/python benchmarks/streaming_speed.py [--checkpoint PATH] [--repeats 300]
 
 Without a checkpoint it times an untrained :class:`StreamingNet` of the default sizes (the timing does not
 depend on the weights). Prints the median and 90th percentile of one ``SensingCore.update`` on a fresh
@@ -15,9 +15,7 @@ import time
 import numpy as np
 import torch
 
-from .features import FeatureSettings, mfcc
-from .networks import PaperMaterialNet, StreamingNet
-from .sensing import SensingCore
+from classifiers import FeatureSettings, PaperMaterialNet, SensingCore, StreamingNet, mfcc
 
 
 def _time(fn, repeats: int) -> np.ndarray:
