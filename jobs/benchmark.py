@@ -1,12 +1,19 @@
-"""``python evaluate.py --model PATH --out DIR``: every policy on the same schedule, learned versus fixed.
+"""``python evaluate.py --model PATH --out DIR``: the learned policy against every rule, on the same episodes.
 
-The benchmark replays its own dataset of the data plan (:data:`jobs.data.BENCHMARK`), recorded from the
-simulator under ``--data-root`` on first use, disjoint from the sensing core's and the agent's data.
-Each capsule is played equally often and every policy sees the same (capsule, seed) schedule.
+Two datasets of the data plan (:mod:`jobs.data`), recorded under ``--data-root`` on first use, play two parts:
 
-Writes ``benchmark.json``, ``benchmark.md`` and PNG plots: accuracy against mean shakes
-(``tradeoff.png``), per-material accuracy (``per_material.png``) and the learned policy's choice of
-movements per material (``learned_actions.png``); with ``--noise-gains`` one set per gain (``g0.1/`` ...).
+- the **agent's training data** choose: the information-gain policy's confusion models are fitted there, and
+  the "best rule" is the rule with the highest mean return there;
+- the **benchmark data** (clips neither the sensing core nor the agent heard) only measure: every policy plays
+  the same episodes, each recorded hand-over of each capsule ``--episodes-per-handover`` times with its seeds.
+
+The rules are fixed ``n`` shakes (1 .. budget), a belief threshold ``tau`` and NICO's vote rule, each at every
+movement of the grid (``fixed-3@45deg-1.5Hz``), greedy information gain (``infogain``) and random. For the
+learned policy, ``paired`` holds its mean difference of return and of accuracy against each of them with a
+paired bootstrap 95 % interval that resamples whole hand-overs within each capsule (:mod:`jobs.stats`).
+
+Writes ``benchmark.json``, ``benchmark.md``, ``confusions.json`` (fitted on the agent's data) and plots; with
+``--noise-gains`` one set per gain (``g0.1/`` ...).
 """
 
 from __future__ import annotations
@@ -19,16 +26,29 @@ from pathlib import Path
 
 import numpy as np
 
-from nico_shake_env import MATERIALS
+from nico_shake_env import MATERIALS, ShakeCommand
 from nico_shake_env.backends import ReplayBackend
-from policies import Episode, FixedPolicy, LearnedPolicy, RandomPolicy, ThresholdPolicy, VotePolicy, rollout, schedule
+from policies import (
+    Episode,
+    FixedPolicy,
+    InfoGainPolicy,
+    LearnedPolicy,
+    RandomPolicy,
+    ThresholdPolicy,
+    VotePolicy,
+    fit_confusions,
+    rollout,
+    schedule,
+)
 
-from .data import BENCHMARK, DATA_ROOT, ensure_dataset
+from .cli import parse_pairs
+from .data import AGENT, BENCHMARK, DATA_ROOT, ensure_dataset
 from .plots import benchmark_plots
+from .stats import paired_bootstrap
 
-__all__ = ["THRESHOLDS", "agent_env_kwargs", "main", "run_benchmark", "summarise"]
+__all__ = ["THRESHOLDS", "agent_env_kwargs", "main", "paired", "play", "rules", "summarise", "verdict"]
 
-THRESHOLDS = (0.5, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99, 0.995)
+THRESHOLDS = (0.5, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99)
 
 
 def wilson_ci(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -41,12 +61,14 @@ def wilson_ci(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
     return (centre - half, centre + half)
 
 
-def summarise(kind: str, episodes: list[Episode]) -> dict:
+def summarise(policy, episodes: list[Episode]) -> dict:
     """The benchmark's row for one policy."""
     correct = sum(e.correct for e in episodes)
     errors = [abs(e.predicted_weight_g - e.weight_g) for e in episodes if not math.isnan(e.weight_g)]
+    command = getattr(policy, "command", None)  # the one-movement rules'
     return {
-        "kind": kind,
+        "kind": policy.kind,
+        "movement": None if command is None else [command.angle_deg, command.frequency_hz],
         "accuracy": correct / len(episodes),
         "accuracy_ci95": list(wilson_ci(correct, len(episodes))),
         "weight_mae_g": float(np.mean(errors)) if errors else math.nan,
@@ -59,57 +81,81 @@ def summarise(kind: str, episodes: list[Episode]) -> dict:
     }
 
 
-def _policies(env, model: Path | None):
-    yield from (FixedPolicy(env, n) for n in range(1, env.unwrapped.shake_budget + 1))
-    yield from (ThresholdPolicy(env, tau) for tau in THRESHOLDS)
-    yield VotePolicy(env)
-    yield RandomPolicy(env, seed=0)
-    if model is not None:
-        learned = LearnedPolicy(model)
-        learned.check_spaces(env)
-        yield learned
+def rules(env, confusions: dict) -> list:
+    """Every rule of the benchmark: fixed, threshold and vote at every movement of ``env``'s grid, information
+    gain with ``confusions``, and random."""
+    inner = env.unwrapped
+    out = []
+    for angle, freq in sorted({(c.angle_deg, c.frequency_hz) for c in inner.commands}):
+        command = ShakeCommand(angle, freq, 1)
+        out += [FixedPolicy(env, n, command) for n in range(1, inner.shake_budget + 1)]
+        out += [ThresholdPolicy(env, tau, command) for tau in THRESHOLDS]
+        out.append(VotePolicy(env, command=command))
+    return [*out, InfoGainPolicy(env, confusions), RandomPolicy(env, seed=0)]
 
 
-def run_benchmark(env, plan, *, model: Path | None) -> tuple[dict, dict[str, list[Episode]]]:
-    """All policies on ``plan``; returns (``{"policies": {name: row}, "schedule": plan}``, episodes by name)."""
+def play(env, policies, plan) -> tuple[dict[str, dict], dict[str, list[Episode]]]:
+    """Every policy on the same ``plan``: (rows by name, episodes by name)."""
     rows, runs = {}, {}
-    for policy in _policies(env, model):
+    for policy in policies:
         runs[policy.name] = episodes = rollout(policy, env, plan)
-        rows[policy.name] = summarise(policy.kind, episodes)
-    return {"policies": rows, "schedule": [list(p) for p in plan]}, runs
+        rows[policy.name] = summarise(policy, episodes)
+    return rows, runs
 
 
-def verdict(rows: dict) -> dict:
-    """The goal: the learned policy within 0.02 of the best fixed accuracy with at most half its shakes,
-    and on or above the threshold rule's curve (accuracy at least the curve's, interpolated at its shakes)."""
+def paired(runs: dict[str, list[Episode]], of: str = "learned") -> dict[str, dict]:
+    """For policy ``of`` against every other: mean difference of return and of accuracy on the same episodes,
+    with paired bootstrap 95 % intervals over whole hand-overs, stratified by capsule."""
+    mine = runs[of]
+    groups = [(e.capsule, e.handover if e.handover is not None else e.seed) for e in mine]
+    strata = [e.capsule for e in mine]
+    out = {}
+    for name, theirs in runs.items():
+        if name == of:
+            continue
+        if [(e.capsule, e.handover, e.seed) for e in theirs] != [(e.capsule, e.handover, e.seed) for e in mine]:
+            raise ValueError(f"{name} and {of} did not play the same episodes: no paired comparison")
+        ret, ret_ci = paired_bootstrap([a.ret - b.ret for a, b in zip(mine, theirs, strict=True)], groups, strata)
+        acc, acc_ci = paired_bootstrap([float(a.correct) - float(b.correct) for a, b in zip(mine, theirs, strict=True)],
+                                       groups, strata)
+        out[name] = {"return_diff": ret, "return_diff_ci95": list(ret_ci), "accuracy_diff": acc,
+                     "accuracy_diff_ci95": list(acc_ci)}
+    return out
+
+
+def verdict(rows: dict, paired_rows: dict, best_rule: str) -> dict:
+    """The claim: the learned policy's mean return is above every baseline's point estimate (the hindsight-best
+    rule included), and its paired interval against the best rule chosen on the agent's data is above 0."""
     if "learned" not in rows:
         return {}
-    fixed = [r for r in rows.values() if r["kind"] == "fixed"]
-    best = max(fixed, key=lambda r: (r["accuracy"], -r["mean_shakes"]))
-    learned = rows["learned"]
-    curve = sorted((r["mean_shakes"], r["accuracy"]) for r in rows.values() if r["kind"] == "threshold")
-    xs, ys = zip(*curve, strict=True)
-    on_curve = float(np.interp(learned["mean_shakes"], xs, np.maximum.accumulate(ys)))
-    return {
-        "best_fixed_accuracy": best["accuracy"], "best_fixed_mean_shakes": best["mean_shakes"],
-        "learned_accuracy": learned["accuracy"], "learned_mean_shakes": learned["mean_shakes"],
-        "accuracy_within_0.02": learned["accuracy"] >= best["accuracy"] - 0.02,
-        "at_most_half_the_shakes": learned["mean_shakes"] <= best["mean_shakes"] / 2,
-        "threshold_curve_accuracy_at_learned_shakes": on_curve,
-        "on_or_above_threshold_curve": learned["accuracy"] >= on_curve - 1e-9,
-    }
+    learned = rows["learned"]["mean_return"]
+    hindsight = max((n for n in rows if n != "learned"), key=lambda n: rows[n]["mean_return"])
+    lo, hi = paired_rows[best_rule]["return_diff_ci95"]
+    above_all = all(learned > r["mean_return"] for n, r in rows.items() if n != "learned")
+    return {"learned_mean_return": learned, "best_rule": best_rule,
+            "best_rule_mean_return": rows[best_rule]["mean_return"], "hindsight_best": hindsight,
+            "hindsight_best_mean_return": rows[hindsight]["mean_return"],
+            "return_diff_vs_best_rule_ci95": [lo, hi], "above_every_baseline": above_all,
+            "paired_interval_above_0": lo > 0, "holds": bool(above_all and lo > 0)}
 
 
 def markdown(result: dict) -> str:
     lines = ["| policy | kind | accuracy | 95 % CI | weight MAE (g) | mean shakes | mean seconds | mean return |",
              "|---|---|---|---|---|---|---|---|"]
-    for name, r in result["policies"].items():
+    for name, r in sorted(result["policies"].items(), key=lambda kv: -kv[1]["mean_return"]):
         lo, hi = r["accuracy_ci95"]
         lines.append(f"| {name} | {r['kind']} | {r['accuracy']:.3f} | {lo:.3f}-{hi:.3f} | {r['weight_mae_g']:.2f} | "
                      f"{r['mean_shakes']:.2f} | {r['mean_seconds']:.2f} | {r['mean_return']:.3f} |")
+    if result.get("paired"):
+        lines += ["", "Learned minus baseline, paired (95 % bootstrap over hand-overs):", "",
+                  "| baseline | return diff | 95 % CI | accuracy diff | 95 % CI |", "|---|---|---|---|---|"]
+        for name, d in sorted(result["paired"].items(), key=lambda kv: kv[1]["return_diff"])[:12]:
+            (rl, rh), (al, ah) = d["return_diff_ci95"], d["accuracy_diff_ci95"]
+            lines.append(f"| {name} | {d['return_diff']:+.3f} | [{rl:+.3f}, {rh:+.3f}] | {d['accuracy_diff']:+.3f} | "
+                         f"[{al:+.3f}, {ah:+.3f}] |")
     if result.get("verdict"):
-        lines += ["", "Goal: " + ", ".join(f"{k} = {v:.3f}" if isinstance(v, float) else f"{k} = {v}"
-                                           for k, v in result["verdict"].items())]
+        lines += ["", "Verdict: " + ", ".join(f"{k} = {v:.3f}" if isinstance(v, float) else f"{k} = {v}"
+                                              for k, v in result["verdict"].items())]
     return "\n".join(lines) + "\n"
 
 
@@ -132,21 +178,31 @@ def agent_env_kwargs(model: Path | None) -> dict:
     return {k: v for k, v in kwargs.items() if k not in ("backend", "dataset", "noise_gain", "noise_dir", "capsules")}
 
 
-def _check_benchmark_data(env, data: Path) -> None:
-    """Refuse a benchmark that would flatter: clips heard twice in an episode, or the core's own training clips."""
-    if not isinstance(env.backend, ReplayBackend):
-        raise SystemExit(f"the benchmark replays a dataset; this env's backend is {env.backend.name!r}")
-    fresh = env.backend.repetitions()
-    if fresh < env.shake_budget:
-        raise SystemExit(f"{data} holds only {fresh} clips of some capsule's movement, fewer than the shake budget "
-                         f"({env.shake_budget}): a fixed policy would hear clips twice; record more hand-overs")
-    trained_on = (getattr(env.sensing, "fingerprint", None) or {}).get("data_sha256")
-    if trained_on is not None and trained_on == env.backend.dataset.manifest_sha256:
+def _replay_env(data: Path, **kwargs):
+    import gymnasium as gym
+
+    env = gym.make(kwargs.pop("env_id", "nico_shake_env:NicoShake-v0"), backend="replay", dataset=str(data), **kwargs)
+    if not isinstance(env.unwrapped.backend, ReplayBackend):
+        raise SystemExit(f"the benchmark replays a dataset; this env's backend is {env.unwrapped.backend.name!r}")
+    return env
+
+
+def _check_benchmark_data(env, data: Path, agent_data: Path) -> None:
+    """Refuse a benchmark that would flatter: clips heard twice in an episode, the core's or the agent's clips."""
+    backend = env.unwrapped.backend
+    fresh = backend.repetitions()
+    if fresh < env.unwrapped.shake_budget:
+        raise SystemExit(f"{data} holds only {fresh} clips of some hand-over's movement, fewer than the shake budget "
+                         f"({env.unwrapped.shake_budget}): a fixed policy would hear clips twice; record more shakes "
+                         "per hand-over")
+    sha = backend.dataset.manifest_sha256
+    if (env.unwrapped.sensing.fingerprint or {}).get("data_sha256") == sha:
         raise SystemExit(f"{data} is the dataset the sensing core was trained on: benchmark on other clips")
+    if Path(agent_data).resolve() == Path(data).resolve():
+        raise SystemExit(f"{data} is the agent's training data: benchmark on other clips")
 
 
 def main(argv: list[str] | None = None) -> dict:
-    import gymnasium as gym
     import torch
 
     import nico_shake_env  # noqa: F401  (registers NicoShake-v0)
@@ -155,29 +211,53 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--model", type=Path, default=None, help="a train_agent.py model.zip (optional)")
     parser.add_argument("--out", type=Path, default=Path("runs/benchmark"))
     parser.add_argument("--dataset", type=Path, default=None,
-                        help="replay dataset (default: the plan's benchmark under --data-root, recorded if missing)")
+                        help="benchmark data (default: the plan's benchmark under --data-root, recorded if missing)")
+    parser.add_argument("--agent-data", type=Path, default=None,
+                        help="the agent's training data, where rules are chosen (default: the plan's agent-train)")
     parser.add_argument("--data-root", type=Path, default=DATA_ROOT, help="folder of the plan's datasets")
-    parser.add_argument("--episodes-per-capsule", type=int, default=10)
+    parser.add_argument("--episodes-per-handover", type=int, default=4)
     parser.add_argument("--capsules", default=None, help="comma-separated ids (default: all the dataset holds)")
     parser.add_argument("--noise-gains", default="0", help="comma-separated external noise gains, e.g. 0,0.05,0.1")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="the task's arguments (default: the agent's, from its config.json; else the env's)")
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     data = args.dataset or ensure_dataset(BENCHMARK, args.data_root)
-    trained_with = agent_env_kwargs(args.model)
+    agent_data = args.agent_data or ensure_dataset(AGENT, args.data_root)
+    trained_with = {**agent_env_kwargs(args.model), **parse_pairs(args.env_kwargs)}
+    capsules = args.capsules.split(",") if args.capsules else None
     results = {}
     for gain in (float(g) for g in args.noise_gains.split(",")):
-        env = gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=str(data), noise_gain=gain,
-                       capsules=args.capsules.split(",") if args.capsules else None, **trained_with)
-        _check_benchmark_data(env.unwrapped, data)
-        plan = schedule(env.unwrapped.capsule_ids, args.episodes_per_capsule, seed=args.seed)
-        result, runs = run_benchmark(env, plan, model=args.model)
+        choose = _replay_env(agent_data, noise_gain=gain, capsules=capsules, **trained_with)
+        plan = schedule(choose.unwrapped.capsule_ids, args.episodes_per_handover, seed=args.seed + 1,
+                        handovers=choose.unwrapped.backend.handovers)
+        confusions = fit_confusions(choose, plan)
+        chosen, _ = play(choose, rules(choose, confusions), plan)
+        best_rule = max(chosen, key=lambda n: chosen[n]["mean_return"])
+        choose.close()
+
+        env = _replay_env(data, noise_gain=gain, capsules=capsules, **trained_with)
+        _check_benchmark_data(env, data, agent_data)
+        plan = schedule(env.unwrapped.capsule_ids, args.episodes_per_handover, seed=args.seed,
+                        handovers=env.unwrapped.backend.handovers)
+        policies = rules(env, confusions)
+        if args.model is not None:
+            learned = LearnedPolicy(args.model)
+            learned.check_spaces(env)
+            policies.append(learned)
+        rows, runs = play(env, policies, plan)
         env.close()
-        result["noise_gain"] = gain
-        result["env_kwargs"] = trained_with  # the agent's rules every policy played by (its config.json)
-        result["verdict"] = verdict(result["policies"])
+        result = {"policies": rows, "schedule": [list(p) for p in plan], "noise_gain": gain,
+                  "env_kwargs": trained_with,  # the agent's rules every policy played by (its config.json)
+                  "best_rule": {"name": best_rule, "chosen_on": "agent-train",
+                                "mean_return_there": chosen[best_rule]["mean_return"]}}
+        if "learned" in runs:
+            result["paired"] = paired(runs)
+            result["verdict"] = verdict(rows, result["paired"], best_rule)
         out = args.out if gain == 0 else args.out / f"g{gain:g}"
         out.mkdir(parents=True, exist_ok=True)
+        InfoGainPolicy.save_confusions(confusions, out / "confusions.json")
         learned = commands_by_material(runs["learned"]) if "learned" in runs else None
         result["plotted"] = benchmark_plots(result, learned, out)  # the policies per_material.png compares
         (out / "benchmark.json").write_text(json.dumps(result, indent=2) + "\n")

@@ -10,7 +10,7 @@ import numpy as np
 
 from nico_shake_env import MATERIALS
 
-__all__ = ["benchmark_plots", "learning_curve"]
+__all__ = ["benchmark_plots", "learning_curve", "pareto_front"]
 
 
 def _pyplot():
@@ -38,41 +38,51 @@ def learning_curve(curve: list, path: Path) -> None:
     plt.close(fig)
 
 
-def _extremes(rows: dict, kind: str) -> list[str]:
-    """The first and last policy of ``kind`` by their parameter (``fixed-1`` .. ``fixed-<budget>``)."""
-    names = sorted((n for n, r in rows.items() if r["kind"] == kind), key=lambda n: float(n.split("-")[1]))
-    return names[:1] + names[-1:] if len(names) > 1 else names
+def pareto_front(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """The (cost, accuracy) points no other point beats on both (less cost, more accuracy), by cost."""
+    front: list[tuple[float, float]] = []
+    for cost, acc in sorted(points, key=lambda p: (p[0], -p[1])):
+        if not front or acc > front[-1][1]:
+            front.append((cost, acc))
+    return front
 
 
 def benchmark_plots(result: dict, commands_by_material: dict[str, Counter] | None, out: Path) -> list[str]:
-    """``tradeoff.png``, ``per_material.png`` and, given the learned policy's ``commands_by_material``
-    ({material: Counter of (angle_deg, frequency_hz) -> shakes}), ``learned_actions.png`` into ``out``.
+    """``tradeoff.png`` (accuracy against mean seconds: every rule, each kind's front, the learned policy),
+    ``per_material.png`` and, given the learned policy's ``commands_by_material`` ({material: Counter of
+    (angle_deg, frequency_hz) -> shakes}), ``learned_actions.png`` into ``out``.
 
-    Returns the policies ``per_material.png`` compares: the fewest and most fixed shakes, the most careful
-    threshold, the vote rule and the learned policy, as far as the results hold them."""
+    Returns the policies ``per_material.png`` compares: one and all the budget's shakes at the paper's movement,
+    the best rule chosen on the agent's data, information gain and the learned policy, as far as results hold them.
+    """
     plt = _pyplot()
     rows = result["policies"]
-    fig, ax = plt.subplots(figsize=(6, 4.2))
-    for kind, style in (("fixed", "o"), ("threshold", "-s")):
-        pts = sorted((r["mean_shakes"], r["accuracy"]) for r in rows.values() if r["kind"] == kind)
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for kind, color in (("fixed", "tab:blue"), ("threshold", "tab:orange"), ("vote", "tab:green")):
+        pts = [(r["mean_seconds"], r["accuracy"]) for r in rows.values() if r["kind"] == kind]
         if pts:
-            swept = f"n = 1..{len(pts)}" if kind == "fixed" else "tau swept"
-            ax.plot(*zip(*pts, strict=True), style, label=f"{kind} ({swept})")
-    for kind, marker in (("vote", "^"), ("random", "x"), ("learned", "*")):
+            ax.plot(*zip(*pts, strict=True), ".", color=color, alpha=0.35)
+            ax.plot(*zip(*pareto_front(pts), strict=True), "-", color=color, label=f"{kind}, front over movements")
+    for kind, marker in (("infogain", "D"), ("random", "x"), ("learned", "*")):
         for name, r in rows.items():
             if r["kind"] == kind:
-                ax.plot(r["mean_shakes"], r["accuracy"], marker, markersize=16 if kind == "learned" else 9,
-                        label=name)
-    ax.set_xlabel("mean shakes per episode")
+                ax.plot(r["mean_seconds"], r["accuracy"], marker, color="red" if kind == "learned" else "black",
+                        markersize=16 if kind == "learned" else 8, label=name)
+    best = (result.get("best_rule") or {}).get("name")
+    if best in rows:
+        ax.plot(rows[best]["mean_seconds"], rows[best]["accuracy"], "o", mfc="none", mec="black", markersize=12,
+                label=f"best rule on the agent's data: {best}")
+    ax.set_xlabel("mean seconds of shaking per episode")
     ax.set_ylabel("material accuracy")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(out / "tradeoff.png", dpi=90)
     plt.close(fig)
 
-    shown = _extremes(rows, "fixed") + _extremes(rows, "threshold")[-1:]
-    shown += [n for n, r in rows.items() if r["kind"] in ("vote", "learned")]
+    budget = max((int(n.split("@")[0].split("-")[1]) for n, r in rows.items() if r["kind"] == "fixed"), default=1)
+    wanted = ["fixed-1@0deg-1Hz", f"fixed-{budget}@0deg-1Hz", best, "infogain", "learned"]
+    shown = list(dict.fromkeys(n for n in wanted if n in rows))
     fig, ax = plt.subplots(figsize=(8, 3.5))
     width = 0.8 / len(shown)
     for k, name in enumerate(shown):

@@ -11,11 +11,11 @@ configuration), ``learning_curve.png``, ``checkpoints/`` and TensorBoard logs in
 from __future__ import annotations
 
 import argparse
-import ast
 import json
 import time
 from pathlib import Path
 
+from .cli import parse_pairs
 from .data import AGENT, DATA_ROOT, DATASETS, SENSING_DATA_SEED, ensure_dataset
 from .zoo import algo_kwargs, conf_file, normalize_kwargs, read_hyperparams
 
@@ -118,20 +118,6 @@ def train(
     return path
 
 
-def _parse_pairs(items: list[str]) -> dict:
-    """``key=value`` pairs; values are Python literals where they parse, strings otherwise."""
-    out = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep:
-            raise SystemExit(f"--env-kwargs and --hyperparams take key=value pairs, got {item!r}")
-        try:
-            out[key] = ast.literal_eval(value)
-        except (ValueError, SyntaxError):
-            out[key] = value
-    return out
-
-
 def main(argv: list[str] | None = None) -> Path:
     from policies.learned import ALGOS
 
@@ -155,5 +141,5 @@ def main(argv: list[str] | None = None) -> Path:
     args = parser.parse_args(argv)
     return train(algo=args.algo, timesteps=args.timesteps, n_envs=args.n_envs, seed=args.seed, backend=args.backend,
                  dataset=args.dataset, data_root=args.data_root, conf=args.conf_file, out=args.out,
-                 env_kwargs=_parse_pairs(args.env_kwargs), hyperparams=_parse_pairs(args.hyperparams),
+                 env_kwargs=parse_pairs(args.env_kwargs), hyperparams=parse_pairs(args.hyperparams),
                  eval_freq=args.eval_freq, progress_bar=not args.no_progress)

@@ -63,6 +63,11 @@ class ShakeCommand:
         """Seconds of shaking: ``count / frequency_hz``."""
         return self.count / self.frequency_hz
 
+    @property
+    def movement(self) -> str:
+        """The movement, without the count, as results name it: ``"45deg-1.5Hz"``."""
+        return f"{self.angle_deg:g}deg-{self.frequency_hz:g}Hz"
+
 
 def _check_range(name: str, value: float, bounds: tuple[float, float]) -> None:
     lo, hi = bounds

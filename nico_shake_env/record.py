@@ -149,8 +149,7 @@ def _movement_counts(commands: Sequence[ShakeCommand]) -> dict[str, int]:
     """What one hand-over holds: clips per movement, keyed ``"<angle>deg-<frequency>Hz"``."""
     counts: dict[str, int] = {}
     for c in commands:
-        key = f"{c.angle_deg:g}deg-{c.frequency_hz:g}Hz"
-        counts[key] = counts.get(key, 0) + 1
+        counts[c.movement] = counts.get(c.movement, 0) + 1
     return counts
 
 

@@ -1,8 +1,8 @@
-"""Running any policy on an env over a schedule of capsules and seeds."""
+"""Running any policy on an env over a schedule of episodes: (capsule, hand-over, seed)."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from .base import Policy
@@ -15,6 +15,8 @@ class Episode:
     """What happened in one episode."""
 
     capsule: str
+    handover: int | None  # the recorded hand-over replayed; None on a live backend
+    seed: int
     material: str
     predicted: str
     correct: bool
@@ -26,17 +28,24 @@ class Episode:
     commands: tuple  # (angle_deg, frequency_hz, count) of every shaking step
 
 
-def schedule(capsules: Sequence[str], episodes_per_capsule: int, *, seed: int = 0) -> list[tuple[str, int]]:
-    """Each capsule equally often, each episode with its own seed: [(capsule_id, seed)]."""
-    return [(c, seed + 1000 * k + i) for k in range(episodes_per_capsule) for i, c in enumerate(capsules)]
+def schedule(capsules: Sequence[str], episodes_per_handover: int, *, seed: int = 0,
+             handovers: Callable[[str], Sequence[int]] | None = None) -> list[tuple[str, int | None, int]]:
+    """Every capsule, each of its hand-overs (``handovers(capsule)``; None: a new grasp, as live backends have)
+    ``episodes_per_handover`` times, each episode with its own seed: [(capsule_id, handover, seed)]."""
+    plan = []
+    for k in range(episodes_per_handover):
+        for i, c in enumerate(capsules):
+            for j, h in enumerate(handovers(c) if handovers else (None,)):
+                plan.append((c, h, seed + 100_000 * k + 100 * i + j))
+    return plan
 
 
-def rollout(policy: Policy, env, plan: Sequence[tuple[str, int]]) -> list[Episode]:
-    """Run ``policy`` once per (capsule, seed) of ``plan``; the env resets with that seed and capsule."""
+def rollout(policy: Policy, env, plan: Sequence[tuple[str, int | None, int]]) -> list[Episode]:
+    """Run ``policy`` once per (capsule, hand-over, seed) of ``plan``; the env resets with them."""
     inner = env.unwrapped
     out = []
-    for capsule, seed in plan:
-        obs, info = env.reset(seed=seed, options={"capsule": capsule})
+    for capsule, handover, seed in plan:
+        obs, info = env.reset(seed=seed, options={"capsule": capsule, "handover": handover})
         policy.reset()
         ret, commands, done = 0.0, [], False
         while not done:
@@ -47,7 +56,7 @@ def rollout(policy: Policy, env, plan: Sequence[tuple[str, int]]) -> list[Episod
             obs, reward, terminated, truncated, info = env.step(action)
             ret += reward
             done = terminated or truncated
-        out.append(Episode(capsule, info["material"], info["predicted_material"], bool(info.get("is_success")),
-                           info["weight_g"], info["predicted_weight_g"], info["shakes"], info["seconds"], ret,
-                           tuple(commands)))
+        out.append(Episode(capsule, info["handover"], seed, info["material"], info["predicted_material"],
+                           bool(info.get("is_success")), info["weight_g"], info["predicted_weight_g"], info["shakes"],
+                           info["seconds"], ret, tuple(commands)))
     return out

@@ -16,11 +16,12 @@ PAPER_COMMAND = ShakeCommand(0.0, 1.0, 1)  # the paper's movement: wrist at 0 de
 
 
 class _OneCommand:
-    """A policy that shakes with one command until its rule says commit."""
+    """A policy that shakes with one command until its rule says commit; named ``<rule>@<movement>``."""
 
-    def __init__(self, env, command: ShakeCommand) -> None:
+    def __init__(self, env, command: ShakeCommand, rule: str) -> None:
         self.env, self.command = env, command
         self._action = action_of(env, command)
+        self.name = f"{rule}@{command.movement}"
 
     def reset(self) -> None:
         pass
@@ -32,8 +33,8 @@ class FixedPolicy(_OneCommand):
     kind = "fixed"
 
     def __init__(self, env, n: int, command: ShakeCommand = PAPER_COMMAND) -> None:
-        super().__init__(env, command)
-        self.n, self.name = n, f"fixed-{n}"
+        super().__init__(env, command, f"fixed-{n}")
+        self.n = n
 
     def act(self, obs: np.ndarray, info: dict) -> int:
         return COMMIT if info["shakes"] >= self.n else self._action
@@ -45,8 +46,8 @@ class ThresholdPolicy(_OneCommand):
     kind = "threshold"
 
     def __init__(self, env, tau: float, command: ShakeCommand = PAPER_COMMAND) -> None:
-        super().__init__(env, command)
-        self.tau, self.name = tau, f"threshold-{tau:g}"
+        super().__init__(env, command, f"threshold-{tau:g}")
+        self.tau = tau
 
     def act(self, obs: np.ndarray, info: dict) -> int:
         return COMMIT if info["shakes"] > 0 and float(np.max(info["probs"])) >= self.tau else self._action
@@ -62,8 +63,8 @@ class VotePolicy(_OneCommand):
     kind = "vote"
 
     def __init__(self, env, votes: int = 3, command: ShakeCommand = PAPER_COMMAND) -> None:
-        super().__init__(env, command)
-        self.votes, self.name = votes, f"vote-{votes}"
+        super().__init__(env, command, f"vote-{votes}")
+        self.votes = votes
         self.reset()
 
     def reset(self) -> None:

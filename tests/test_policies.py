@@ -1,4 +1,4 @@
-"""Policies, the benchmark and the training job, on a small replay dataset."""
+"""Policies, the benchmark and the training job, on small replay datasets."""
 
 import json
 
@@ -7,12 +7,16 @@ import numpy as np
 import pytest
 
 import nico_shake_env  # noqa: F401
-from jobs.benchmark import THRESHOLDS
+from jobs.benchmark import THRESHOLDS, paired
 from jobs.benchmark import main as evaluate_main
+from jobs.stats import iqm, paired_bootstrap, seed_summary
 from jobs.train import main as train_main
+from nico_shake_env import MATERIALS, ShakeCommand
 from nico_shake_env.record import record
 from policies import (
+    Episode,
     FixedPolicy,
+    InfoGainPolicy,
     LearnedPolicy,
     RandomPolicy,
     ThresholdPolicy,
@@ -22,25 +26,42 @@ from policies import (
 )
 
 CAPS = ("coins-2", "sand-2")  # an easy two-capsule setting
+BUDGET = 4  # the tests' shake budget: the datasets hold 4 clips of every movement per hand-over
+
+
+def _record(out, seed):
+    record(out, protocol="grid", capsules=list(CAPS), shakes=36, handovers=2, seed=seed, progress=False)
+    return out
 
 
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory):
-    out = tmp_path_factory.mktemp("grid")
-    record(out, protocol="grid", capsules=list(CAPS), shakes=18, handovers=4, seed=9, progress=False)  # 8 per movement
-    return out
+    return _record(tmp_path_factory.mktemp("bench"), 9)
+
+
+@pytest.fixture(scope="module")
+def agent_data(tmp_path_factory):
+    return _record(tmp_path_factory.mktemp("agent"), 8)
 
 
 def _env(dataset, **kw):
+    kw.setdefault("shake_budget", BUDGET)
     return gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=str(dataset), capsules=CAPS, **kw)
+
+
+def _plan(env, k):
+    return schedule(env.unwrapped.capsule_ids, k, handovers=env.unwrapped.backend.handovers)
 
 
 def test_each_policy_runs_and_keeps_its_rule(dataset):
     env = _env(dataset)
-    plan = schedule(CAPS, 3)
-    assert plan == [("coins-2", 0), ("sand-2", 1), ("coins-2", 1000), ("sand-2", 1001), ("coins-2", 2000),
-                    ("sand-2", 2001)]
-    assert all(e.shakes == 3 for e in rollout(FixedPolicy(env, 3), env, plan))
+    plan = _plan(env, 2)
+    assert [(c, h) for c, h, _ in plan] == [("coins-2", 0), ("coins-2", 1), ("sand-2", 0), ("sand-2", 1)] * 2
+    assert len({seed for _, _, seed in plan}) == len(plan)
+    fixed = rollout(FixedPolicy(env, 3, ShakeCommand(45, 1.5)), env, plan)
+    assert all(e.shakes == 3 and e.commands == ((45.0, 1.5, 1),) * 3 for e in fixed)
+    assert [(e.capsule, e.handover) for e in fixed] == [(c, h) for c, h, _ in plan]
+    assert FixedPolicy(env, 3, ShakeCommand(45, 1.5)).name == "fixed-3@45deg-1.5Hz"
     eager = rollout(ThresholdPolicy(env, 0.5), env, plan)
     careful = rollout(ThresholdPolicy(env, 0.9999), env, plan)
     assert sum(e.shakes for e in careful) > sum(e.shakes for e in eager)
@@ -48,57 +69,133 @@ def test_each_policy_runs_and_keeps_its_rule(dataset):
     assert all(e.shakes >= 3 for e in votes)
     randoms = rollout(RandomPolicy(env, seed=1), env, plan)
     assert len({e.shakes for e in randoms}) > 1
-    assert [e.capsule for e in randoms] == [c for c, _ in plan]
 
 
 def test_threshold_commits_as_soon_as_sure(dataset):
     env = _env(dataset)
-    plan = schedule(CAPS, 2)
-    sure = rollout(ThresholdPolicy(env, 0.0), env, plan)
+    sure = rollout(ThresholdPolicy(env, 0.0), env, _plan(env, 1))
     assert all(e.shakes == 1 for e in sure)  # any belief after one shake passes tau = 0
 
 
-def test_benchmark_writes_the_fields_and_uses_one_schedule(dataset, tmp_path):
-    result = evaluate_main(["--dataset", str(dataset), "--out", str(tmp_path), "--episodes-per-capsule", "2"])[0.0]
+def test_information_gain_shakes_where_the_model_tells_most_and_stops_when_sure(dataset):
+    env = _env(dataset)
+    k = len(MATERIALS)
+    coins, sand = MATERIALS.index("coins"), MATERIALS.index("sand")
+    telling, mute = np.eye(k) * 0.9 + 0.1 / k, np.full((k, k), 1.0 / k)  # one movement separates, one says nothing
+    policy = InfoGainPolicy(env, {(0.0, 1.0): mute, (90.0, 0.75): telling})
+    torn = np.zeros(k)
+    torn[[coins, sand]] = 0.5
+    best, gain, value = policy.choose(torn)
+    assert policy.moves[best] == (90.0, 0.75) and gain > 0.5 and value > 0
+    assert policy.act(None, {"probs": torn}) == 1 + env.unwrapped.commands.index(ShakeCommand(90.0, 0.75, 1))
+    sure = np.zeros(k)
+    sure[coins] = 1.0
+    assert policy.act(None, {"probs": sure}) == 0  # nothing left to learn: commit
+    costly = InfoGainPolicy(_env(dataset, cost_per_second=5.0), {(0.0, 1.0): mute, (90.0, 0.75): telling})
+    assert costly.act(None, {"probs": torn}) == 0  # the answer is worth less than the shake
+
+
+def test_paired_bootstrap_recovers_a_known_difference():
+    rng = np.random.default_rng(0)
+    capsules = [f"c{i}" for i in range(30)]
+    groups = [(c, h) for c in capsules for h in range(3) for _ in range(4)]
+    strata = [g[0] for g in groups]
+    shared = {g: rng.normal(0, 0.3) for g in set(groups)}  # what a hand-over's clips do to both policies alike
+    base = np.array([shared[g] + rng.normal(0, 0.2) for g in groups])
+    for true in (0.1, 0.0):
+        diff = base + true + rng.normal(0, 0.05, len(groups)) - base
+        mean, (lo, hi) = paired_bootstrap(diff, groups, strata)
+        assert lo < true < hi and abs(mean - true) < 0.02
+        assert (lo > 0) == (true > 0)
+    with pytest.raises(ValueError, match="two strata"):
+        paired_bootstrap([0.0, 1.0], ["g", "g"], ["a", "b"])
+    assert iqm([0, 1, 2, 3, 100, 4, 5, 6]) == pytest.approx(3.5)
+    summary = seed_summary([0.4, 0.5, 0.45, 0.42, 0.48])
+    assert summary["mean_ci95"][0] <= summary["mean"] <= summary["mean_ci95"][1] and summary["n"] == 5
+
+
+def test_paired_refuses_policies_that_played_other_episodes():
+    def episode(seed):
+        return Episode("coins-2", 0, seed, "coins", "coins", True, 1.0, 1.0, 1, 1.0, 0.5, ())
+
+    with pytest.raises(ValueError, match="did not play the same episodes"):
+        paired({"learned": [episode(0)], "fixed-1@0deg-1Hz": [episode(1)]})
+
+
+def test_no_benchmark_clip_is_in_the_agent_or_the_core_data(tmp_path):
+    from jobs.data import AGENT, BENCHMARK, SENSING_DATA_SEED
+    from nico_shake_env.dataset import open_dataset
+
+    assert len({SENSING_DATA_SEED, AGENT.seed, BENCHMARK.seed}) == 3
+    clips = {}
+    for name, seed in (("sensing", SENSING_DATA_SEED), ("agent", AGENT.seed), ("benchmark", BENCHMARK.seed)):
+        record(tmp_path / name, protocol="grid", capsules=["rice-1"], shakes=2, handovers=1, seed=seed,
+               progress=False)
+        clips[name] = {r.sha256 for r in open_dataset(tmp_path / name).rows}
+    assert not clips["benchmark"] & (clips["agent"] | clips["sensing"])
+    with pytest.raises(SystemExit, match="the agent's training data"):
+        evaluate_main(["--dataset", str(tmp_path / "agent"), "--agent-data", str(tmp_path / "agent"),
+                       "--out", str(tmp_path / "b"), "--env-kwargs", "shake_budget=1", "angles=(0,)",
+                       "frequencies=(0.75,)", "counts=(1,)"])
+
+
+def test_benchmark_writes_the_fields_and_plays_every_policy_on_the_same_episodes(dataset, agent_data, tmp_path):
+    result = evaluate_main(["--dataset", str(dataset), "--agent-data", str(agent_data), "--out", str(tmp_path),
+                            "--episodes-per-handover", "1", "--env-kwargs", f"shake_budget={BUDGET}"])[0.0]
     saved = json.loads((tmp_path / "benchmark.json").read_text())
-    assert saved["schedule"] == [list(p) for p in schedule(CAPS, 2)] == result["schedule"]
+    assert saved["schedule"] == [list(p) for p in result["schedule"]] and len(saved["schedule"]) == 4
+    moves = {f"{a:g}deg-{f:g}Hz" for a in (0, 45, 90) for f in (0.75, 1, 1.5)}
+    expected = ({f"fixed-{n}@{m}" for n in range(1, BUDGET + 1) for m in moves}
+                | {f"threshold-{t:g}@{m}" for t in THRESHOLDS for m in moves} | {f"vote-3@{m}" for m in moves}
+                | {"infogain", "random"})
+    assert set(saved["policies"]) == expected
     for name, row in saved["policies"].items():
-        assert {"kind", "accuracy", "accuracy_ci95", "weight_mae_g", "mean_shakes", "mean_seconds", "mean_return",
-                "episodes"} <= row.keys(), name
-        assert row["kind"] in ("fixed", "threshold", "vote", "random", "learned") and row["episodes"] == 4
+        assert row["episodes"] == 4 and row["kind"] in ("fixed", "threshold", "vote", "infogain", "random"), name
         lo, hi = row["accuracy_ci95"]
         assert 0 <= lo <= row["accuracy"] <= hi <= 1
-    assert {f"fixed-{n}" for n in range(1, 9)} <= saved["policies"].keys()
+    assert saved["policies"]["fixed-2@45deg-1.5Hz"]["movement"] == [45.0, 1.5]
+    assert saved["best_rule"]["chosen_on"] == "agent-train" and saved["best_rule"]["name"] in expected
     assert (tmp_path / "benchmark.md").read_text().startswith("| policy |")
-    assert (tmp_path / "tradeoff.png").stat().st_size > 0 and (tmp_path / "per_material.png").is_file()
+    assert (tmp_path / "tradeoff.png").stat().st_size > 0 and (tmp_path / "confusions.json").is_file()
+    assert InfoGainPolicy.load_confusions(tmp_path / "confusions.json").keys() == {
+        (float(a), float(f)) for a in (0, 45, 90) for f in (0.75, 1, 1.5)}
 
 
-def test_tiny_ppo_beats_random_and_is_benchmarked(dataset, tmp_path):
-    model = train_main(["--dataset", str(dataset), "--timesteps", "3000", "--n-envs", "2", "--out", str(tmp_path),
+def test_tiny_ppo_beats_random_and_is_benchmarked(dataset, agent_data, tmp_path):
+    model = train_main(["--dataset", str(agent_data), "--timesteps", "3000", "--n-envs", "2", "--out", str(tmp_path),
                         "--eval-freq", "1500", "--no-progress",
-                        "--env-kwargs", f"capsules={list(CAPS)!r}", "shake_budget=6", "cost_per_second=0.05"])
+                        "--env-kwargs", f"capsules={list(CAPS)!r}", f"shake_budget={BUDGET}", "cost_per_second=0.05"])
     config = json.loads((tmp_path / "config.json").read_text())
     assert config["algo"] == "ppo" and config["timesteps"] == 3000 and config["env_kwargs"]["capsules"] == list(CAPS)
     assert (tmp_path / "learning_curve.png").is_file() and list((tmp_path / "tb").iterdir())
-    env = _env(dataset, shake_budget=6, cost_per_second=0.05)  # the setting it trained in
-    plan = schedule(CAPS, 10, seed=500)
+    env = _env(dataset, cost_per_second=0.05)  # the setting it trained in, on clips it never heard
+    plan = _plan(env, 5)
     learned = np.mean([e.ret for e in rollout(LearnedPolicy(model), env, plan)])
     randoms = np.mean([e.ret for e in rollout(RandomPolicy(env, seed=0), env, plan)])
     assert learned > randoms
-    result = evaluate_main(["--dataset", str(dataset), "--model", str(model), "--out", str(tmp_path / "bench"),
-                            "--episodes-per-capsule", "2"])[0.0]
-    assert result["policies"]["learned"]["kind"] == "learned" and "on_or_above_threshold_curve" in result["verdict"]
-    fixed = sorted(int(name.split("-")[1]) for name in result["policies"] if name.startswith("fixed-"))
-    assert fixed == list(range(1, 7))  # the benchmark plays by the agent's rules: its shake budget of 6
-    assert result["env_kwargs"]["shake_budget"] == 6
-    assert result["plotted"] == ["fixed-1", "fixed-6", f"threshold-{max(THRESHOLDS):g}", "vote-3", "learned"]
-    assert (tmp_path / "bench" / "learned_actions.png").is_file()
+    result = evaluate_main(["--dataset", str(dataset), "--agent-data", str(agent_data), "--model", str(model),
+                            "--out", str(tmp_path / "bench"), "--episodes-per-handover", "1"])[0.0]
+    assert result["policies"]["learned"]["kind"] == "learned" and result["env_kwargs"]["shake_budget"] == BUDGET
+    fixed = {int(name.split("@")[0].split("-")[1]) for name in result["policies"] if name.startswith("fixed-")}
+    assert fixed == set(range(1, BUDGET + 1))  # the benchmark plays by the agent's rules: its shake budget
+    assert set(result["paired"]) == set(result["policies"]) - {"learned"}
+    for d in result["paired"].values():
+        assert d["return_diff_ci95"][0] <= d["return_diff"] <= d["return_diff_ci95"][1]
+    rows, best = result["policies"], result["best_rule"]["name"]
+    gap = rows["learned"]["mean_return"] - rows[best]["mean_return"]
+    assert result["paired"][best]["return_diff"] == pytest.approx(gap)
+    v = result["verdict"]
+    assert v["holds"] == (v["above_every_baseline"] and v["paired_interval_above_0"])
+    assert v["above_every_baseline"] == all(rows["learned"]["mean_return"] > r["mean_return"]
+                                            for n, r in rows.items() if n != "learned")
+    assert result["plotted"][-1] == "learned" and (tmp_path / "bench" / "learned_actions.png").is_file()
 
 
-def test_benchmark_refuses_data_that_would_repeat_clips(tmp_path):
+def test_benchmark_refuses_data_that_would_repeat_clips(agent_data, tmp_path):
     record(tmp_path / "thin", protocol="grid", capsules=["coins-2"], shakes=18, handovers=1, seed=9, progress=False)
-    with pytest.raises(SystemExit, match="only 2 clips of some capsule's movement, fewer than the shake budget"):
-        evaluate_main(["--dataset", str(tmp_path / "thin"), "--out", str(tmp_path / "b")])
+    with pytest.raises(SystemExit, match="only 2 clips of some hand-over's movement, fewer than the shake budget"):
+        evaluate_main(["--dataset", str(tmp_path / "thin"), "--agent-data", str(agent_data),
+                       "--out", str(tmp_path / "b"), "--capsules", "coins-2"])
 
 
 def test_normalized_training_saves_its_statistics_and_the_policy_applies_them(dataset, tmp_path):
@@ -107,14 +204,14 @@ def test_normalized_training_saves_its_statistics_and_the_policy_applies_them(da
                         "--hyperparams", "normalize=True", "n_steps=128", "batch_size=64"])
     assert (tmp_path / "vecnormalize.pkl").is_file()
     policy = LearnedPolicy(model)
-    env = _env(dataset)
+    env = _env(dataset, shake_budget=8)
     obs, info = env.reset(seed=0)
     normalized = policy._normalize.normalize_obs(obs)
     assert not np.allclose(normalized, obs)  # the statistics moved the observation
     expected, _ = policy.model.predict(normalized, deterministic=True)
     assert policy._normalize is not None and policy.act(obs, info) == int(expected)
     with pytest.raises(ValueError, match="trained with action_space"):
-        policy.check_spaces(_env(dataset, counts=(1,)))
+        policy.check_spaces(_env(dataset, shake_budget=8, counts=(1,)))
     with pytest.raises(ValueError, match=r"\['n_stepz'\] are not arguments of ppo"):
         train_main(["--dataset", str(dataset), "--out", str(tmp_path / "x"), "--hyperparams", "n_stepz=3"])
 
