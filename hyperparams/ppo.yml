@@ -3,7 +3,7 @@
 # reads the same file. The replay dataset (data/agent-train, relative to where you run) is the data plan's:
 # `python -m jobs.data` records it (train_agent.py does on first use); without it, drop env_kwargs to train on
 # the simulator itself (about 10 steps/s instead of thousands).
-NicoShake-v0:
+NicoShake-v1: &nicoshake
   n_envs: 4
   n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
@@ -19,7 +19,8 @@ NicoShake-v0:
   env_kwargs:
     backend: replay
     dataset: data/agent-train
-    # What a second of shaking costs (the env's default is 0.05). Measured on the benchmark (seed 0, 300k steps):
-    # at 0.05 PPO settles on 2.0 shakes (0.917), at 0.1 on 1.56 (0.907), at 0.15 on 1.39 (0.907); the best fixed
-    # policy needs 3 shakes for 0.887, so only 0.15 reaches its accuracy with at most half its shakes.
-    cost_per_second: 0.15
+    # The shaking cost is the task's, fixed before any benchmark was looked at: the env's default of 0.05 per
+    # second, the "Learning When to Stop" glance cost. The benchmark plays every policy at it.
+    cost_per_second: 0.05
+
+NicoShake-v0: *nicoshake

@@ -169,13 +169,15 @@ def commands_by_material(episodes: list[Episode]) -> dict[str, Counter]:
 
 
 def agent_env_kwargs(model: Path | None) -> dict:
-    """The env arguments the agent was trained with (its ``config.json``), except where its data came from:
-    the benchmark plays every policy by the rules the agent learned."""
+    """The env id and arguments the agent was trained with (its ``config.json``), except where its data came
+    from: the benchmark plays every policy by the rules the agent learned."""
     config = None if model is None else Path(model).parent / "config.json"
     if config is None or not config.is_file():
         return {}
-    kwargs = json.loads(config.read_text()).get("env_kwargs", {})
-    return {k: v for k, v in kwargs.items() if k not in ("backend", "dataset", "noise_gain", "noise_dir", "capsules")}
+    config = json.loads(config.read_text())
+    kwargs = config.get("env_kwargs", {})
+    kept = {k: v for k, v in kwargs.items() if k not in ("backend", "dataset", "noise_gain", "noise_dir", "capsules")}
+    return {"env_id": f"nico_shake_env:{config.get('env_id', 'NicoShake-v0')}", **kept}
 
 
 def _replay_env(data: Path, **kwargs):

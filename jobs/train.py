@@ -1,4 +1,4 @@
-"""``python train_agent.py``: train a shaking policy on NicoShake-v0 with Stable-Baselines3.
+"""``python train_agent.py``: train a shaking policy on NicoShake-v1 with Stable-Baselines3.
 
 Defaults need nothing but the repository: PPO with ``hyperparams/ppo.yml`` (rl-zoo3's format, read from the
 folder the job runs in, or ``--conf-file``), the shipped sensing core, and the agent's replay dataset of the
@@ -17,7 +17,7 @@ from pathlib import Path
 
 from .cli import parse_pairs
 from .data import AGENT, DATA_ROOT, DATASETS, SENSING_DATA_SEED, ensure_dataset
-from .zoo import algo_kwargs, conf_file, normalize_kwargs, read_hyperparams
+from .zoo import ENV_ID, algo_kwargs, conf_file, normalize_kwargs, read_hyperparams
 
 __all__ = ["main", "train"]
 
@@ -25,6 +25,7 @@ __all__ = ["main", "train"]
 def train(
     *,
     algo: str = "ppo",
+    env_id: str = ENV_ID,
     timesteps: int | None = None,
     n_envs: int | None = None,
     seed: int = 0,
@@ -50,7 +51,7 @@ def train(
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
-    import nico_shake_env  # noqa: F401  (registers NicoShake-v0)
+    import nico_shake_env  # noqa: F401  (registers the envs)
     from policies.learned import algo_class
 
     from .callbacks import ShakeEvalCallback
@@ -60,7 +61,7 @@ def train(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     conf = conf if conf is not None else conf_file(algo)
-    params = {**read_hyperparams(conf), **(hyperparams or {})}
+    params = {**read_hyperparams(conf, env_id), **(hyperparams or {})}
     kwargs_of_algo = algo_kwargs(algo, params)  # an unknown hyperparameter fails now, before any data is recorded
     yml_kwargs = params.pop("env_kwargs", None) or {}
     kwargs = {**yml_kwargs, **(env_kwargs or {}), "backend": backend}
@@ -82,7 +83,7 @@ def train(
     timesteps = timesteps or int(float(params.get("n_timesteps", 2e5)))
     policy = "MlpLstmPolicy" if algo == "recurrent-ppo" else params.get("policy", "MlpPolicy")
     vec_cls = SubprocVecEnv if backend == "sim" else DummyVecEnv  # sim is slow: one process per env
-    env = make_vec_env("NicoShake-v0", n_envs=n_envs, seed=seed, env_kwargs=kwargs, vec_env_cls=vec_cls)
+    env = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=kwargs, vec_env_cls=vec_cls)
     normalize = normalize_kwargs(params)
     if normalize is not None:
         env = VecNormalize(env, gamma=params.get("gamma", 0.99), **normalize)
@@ -91,7 +92,7 @@ def train(
     callbacks = [CheckpointCallback(max(50_000 // n_envs, 1), str(out / "checkpoints"), name_prefix="model")]
     evaluation = None
     if not robot:  # evaluating on the robot would need a second robot
-        eval_env = make_vec_env("NicoShake-v0", n_envs=1, seed=seed + 10_000, env_kwargs=kwargs)
+        eval_env = make_vec_env(env_id, n_envs=1, seed=seed + 10_000, env_kwargs=kwargs)
         if normalize is not None:  # statistics synced from the training env by EvalCallback
             eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
         evaluation = ShakeEvalCallback(eval_env, out, max(eval_freq // n_envs, 1), eval_episodes)
@@ -103,7 +104,7 @@ def train(
     model.save(path)
     if normalize is not None:
         env.save(str(out / "vecnormalize.pkl"))  # LearnedPolicy applies it
-    config = {"algo": algo, "timesteps": timesteps, "n_envs": n_envs, "seed": seed, "env_id": "NicoShake-v0",
+    config = {"algo": algo, "timesteps": timesteps, "n_envs": n_envs, "seed": seed, "env_id": env_id,
               "env_kwargs": kwargs, "policy": policy, "conf_file": None if conf is None else str(conf),
               "hyperparams": params, "train_seconds": seconds,
               "data_seeds": {"sensing": SENSING_DATA_SEED, **{d.name: d.seed for d in DATASETS.values()}},
@@ -123,6 +124,7 @@ def main(argv: list[str] | None = None) -> Path:
 
     parser = argparse.ArgumentParser(prog="train_agent.py", description=__doc__.splitlines()[0])
     parser.add_argument("--algo", default="ppo", choices=ALGOS)
+    parser.add_argument("--env", default=ENV_ID, choices=("NicoShake-v0", "NicoShake-v1"))
     parser.add_argument("--timesteps", type=int, default=None, help="default: n_timesteps of the hyperparams")
     parser.add_argument("--n-envs", type=int, default=None)
     parser.add_argument("--seed", type=int, default=0)
@@ -139,7 +141,8 @@ def main(argv: list[str] | None = None) -> Path:
                         help="override hyperparams/<algo>.yml, e.g. n_steps=512 normalize=True")
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
-    return train(algo=args.algo, timesteps=args.timesteps, n_envs=args.n_envs, seed=args.seed, backend=args.backend,
+    return train(algo=args.algo, env_id=args.env, timesteps=args.timesteps, n_envs=args.n_envs, seed=args.seed,
+                 backend=args.backend,
                  dataset=args.dataset, data_root=args.data_root, conf=args.conf_file, out=args.out,
                  env_kwargs=parse_pairs(args.env_kwargs), hyperparams=parse_pairs(args.hyperparams),
                  eval_freq=args.eval_freq, progress_bar=not args.no_progress)

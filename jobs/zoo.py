@@ -7,9 +7,9 @@ from pathlib import Path
 
 import yaml
 
-__all__ = ["ZOO_KEYS", "algo_kwargs", "conf_file", "normalize_kwargs", "read_hyperparams"]
+__all__ = ["ENV_ID", "ZOO_KEYS", "algo_kwargs", "conf_file", "normalize_kwargs", "read_hyperparams"]
 
-ENV_ID = "NicoShake-v0"
+ENV_ID = "NicoShake-v1"  # the env the main job trains
 ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "env_kwargs", "normalize")  # rl-zoo3's, not the algorithm's
 
 
@@ -23,14 +23,14 @@ def conf_file(algo: str, folder: str | Path = "hyperparams") -> Path | None:
     return None
 
 
-def read_hyperparams(path: str | Path | None) -> dict:
-    """The ``NicoShake-v0`` entry of an rl-zoo3 yml file; none for None."""
+def read_hyperparams(path: str | Path | None, env_id: str = ENV_ID) -> dict:
+    """The ``env_id`` entry of an rl-zoo3 yml file; none for None."""
     if path is None:
         return {}
     entries = yaml.safe_load(Path(path).read_text()) or {}
-    if ENV_ID not in entries:
-        raise ValueError(f"{path} has no {ENV_ID!r} entry (it holds {list(entries)})")
-    return dict(entries[ENV_ID])
+    if env_id not in entries:
+        raise ValueError(f"{path} has no {env_id!r} entry (it holds {list(entries)})")
+    return dict(entries[env_id])
 
 
 def _schedule(value):

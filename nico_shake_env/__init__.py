@@ -12,3 +12,4 @@ __all__ = ["CAPSULES", "MATERIALS", "SAMPLE_RATE", "SIM_VERSION", "Capsule", "Re
 # Gymnasium >= 1.0 has no plugin entry point: registering here makes gym.make("nico_shake_env:NicoShake-v0")
 # work without a prior import.
 register(id="NicoShake-v0", entry_point="nico_shake_env.envs.shake_v0:NicoShakeEnv")
+register(id="NicoShake-v1", entry_point="nico_shake_env.envs.shake_v1:NicoShakeEnvV1")

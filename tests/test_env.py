@@ -27,10 +27,10 @@ def dataset(tmp_path_factory):
     return out
 
 
-def _make(backend, dataset=None, **kw):
+def _make(backend, dataset=None, env_id="NicoShake-v0", **kw):
     if backend == "replay":
         kw["dataset"] = dataset
-    return gym.make("nico_shake_env:NicoShake-v0", backend=backend, capsules=CAPS, **kw)
+    return gym.make(f"nico_shake_env:{env_id}", backend=backend, capsules=CAPS, **kw)
 
 
 def _strict(fn, *args, allowed=ALLOWED, **kwargs):
@@ -41,9 +41,10 @@ def _strict(fn, *args, allowed=ALLOWED, **kwargs):
     assert not bad, [str(w.message) for w in bad]
 
 
-@pytest.mark.parametrize("backend", ["sim", "replay"])
-def test_env_checkers_pass(backend, dataset):
-    env = _make(backend, dataset)
+@pytest.mark.parametrize(("backend", "env_id"), [("sim", "NicoShake-v0"), ("replay", "NicoShake-v0"),
+                                                 ("replay", "NicoShake-v1")])
+def test_env_checkers_pass(backend, env_id, dataset):
+    env = _make(backend, dataset, env_id)
     _strict(gym_check_env, env.unwrapped, skip_render_check=True)
     _strict(sb3_check_env, env.unwrapped, warn=True)
     env.close()
@@ -121,6 +122,20 @@ def test_episode_rewards_and_info(dataset):
     assert reward == pytest.approx(info["reward_shake"] + info["reward_material"] + info["reward_weight"])
     assert all(isinstance(v, int | float | str | bool | np.ndarray) for v in info.values())
     assert env.unwrapped.last_recording().audio.shape[1] == 2
+
+
+def test_v1_observes_the_belief_entropy_and_the_shakes_per_movement(dataset):
+    env = _make("replay", dataset, "NicoShake-v1")
+    inner = env.unwrapped
+    assert env.observation_space.shape == (17 + 9,) and len(inner.movements) == 9
+    obs, _ = env.reset(seed=0)
+    assert obs[16] == pytest.approx(1.0) and not obs[17:].any()  # the uniform prior, nothing shaken yet
+    obs, *_ = env.step(1 + inner.commands.index(ShakeCommand(45.0, 1.5, 2)))
+    assert obs[17 + inner.movements.index((45.0, 1.5))] == pytest.approx(2 / 8)
+    assert obs[17:].sum() == pytest.approx(2 / 8)
+    assert obs[16] < 1.0
+    v0 = _make("replay", dataset)
+    assert np.array_equal(v0.reset(seed=0)[0], env.reset(seed=0)[0][:16])
 
 
 def test_bad_input(dataset):

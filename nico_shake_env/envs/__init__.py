@@ -1,5 +1,6 @@
 """Gymnasium environments."""
 
 from .shake_v0 import NicoShakeEnv
+from .shake_v1 import NicoShakeEnvV1
 
-__all__ = ["NicoShakeEnv"]
+__all__ = ["NicoShakeEnv", "NicoShakeEnvV1"]

@@ -143,6 +143,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
             raise ValueError("capsules must name at least one capsule (None: every capsule the backend holds)")
         self.render_mode = render_mode
         self.commands = tuple(ShakeCommand(a, f, c) for a, f, c in itertools.product(angles, frequencies, counts))
+        self.movements = tuple(dict.fromkeys((c.angle_deg, c.frequency_hz) for c in self.commands))
         self.shake_budget = int(shake_budget)
         self.cost_per_second = float(cost_per_second)
         self.weight_error_weight = float(weight_error_weight)
@@ -165,7 +166,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
         self.capsule_ids = ids
         self._noise_gain = self.noise_range[1]
         self.action_space = spaces.Discrete(1 + len(self.commands))
-        self.observation_space = spaces.Box(0.0, 1.0, shape=(N_OBS,), dtype=np.float32)
+        self.observation_space = spaces.Box(0.0, 1.0, shape=(self._n_obs(),), dtype=np.float32)
         self._max_seconds = self.shake_budget / min(c.frequency_hz for c in self.commands)
         self._done = True
         self._last: Recording | None = None
@@ -200,6 +201,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
         self.backend.load(capsule_id, rng=self.np_random, noise_gain=self._noise_gain, handover=options.get("handover"))
         self._belief = self.sensing.reset()
         self._shakes = 0
+        self._shakes_by_movement = dict.fromkeys(self.movements, 0)
         self._seconds = 0.0
         self._last_command: ShakeCommand | None = None
         self._last = None
@@ -257,6 +259,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
             else:
                 self._belief = self.sensing.update(rec.shake(i), rec.sample_rate)
         self._shakes += command.count
+        self._shakes_by_movement[(command.angle_deg, command.frequency_hz)] += command.count
         self._seconds += command.duration_s
         self._last_command = command
         self._last = rec
@@ -272,6 +275,9 @@ class NicoShakeEnv(gym.Env, EzPickle):
 
     def _capsule_id_loaded(self) -> str:
         return self._capsule.id if self._capsule else ""
+
+    def _n_obs(self) -> int:
+        return N_OBS
 
     def _observe(self) -> np.ndarray:
         b, c = self._belief, self._last_command

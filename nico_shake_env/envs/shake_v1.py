@@ -1,0 +1,46 @@
+"""NicoShake-v1: NicoShake-v0 with what an adaptive policy needs to see: how sure the belief is, and where it
+has shaken already."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..capsules import MATERIALS
+from .shake_v0 import N_OBS, NicoShakeEnv
+
+__all__ = ["NicoShakeEnvV1"]
+
+
+class NicoShakeEnvV1(NicoShakeEnv):
+    """
+    ## Description
+
+    As :class:`~nico_shake_env.envs.shake_v0.NicoShakeEnv` (actions, rewards, arguments, episode end), with a
+    richer observation.
+
+    ## Observation Space
+
+    ``Box(0, 1, (17 + M,), float32)`` for a grid of ``M`` movements (angle x frequency; 26 with the defaults):
+
+    | index | observation |
+    |---|---|
+    | 0-15 | NicoShake-v0's observation |
+    | 16 | entropy of the material belief / log(10) |
+    | 17 .. 16 + M | shakes so far at each movement of ``movements`` / the shake budget |
+
+    ## Version History
+
+    * v1: the observation adds the belief's entropy and the shakes per movement.
+    * v0: initial version.
+    """
+
+    def _n_obs(self) -> int:
+        return N_OBS + 1 + len(self.movements)
+
+    def _observe(self) -> np.ndarray:
+        obs = np.empty(self._n_obs(), dtype=np.float32)
+        obs[:N_OBS] = super()._observe()
+        p = self._belief.probs
+        obs[N_OBS] = -np.sum(p * np.log(np.maximum(p, 1e-12))) / np.log(len(MATERIALS))
+        obs[N_OBS + 1:] = [self._shakes_by_movement[m] / self.shake_budget for m in self.movements]
+        return np.clip(obs, 0.0, 1.0, out=obs)
