@@ -46,7 +46,8 @@ from .data import AGENT, BENCHMARK, DATA_ROOT, ensure_dataset
 from .plots import benchmark_plots
 from .stats import paired_bootstrap
 
-__all__ = ["THRESHOLDS", "agent_env_kwargs", "main", "paired", "play", "rules", "summarise", "verdict"]
+__all__ = ["THRESHOLDS", "agent_env_kwargs", "choose_rules", "main", "measure", "paired", "play", "report", "rules",
+           "summarise", "verdict", "write"]
 
 THRESHOLDS = (0.5, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99)
 
@@ -204,10 +205,65 @@ def _check_benchmark_data(env, data: Path, agent_data: Path) -> None:
         raise SystemExit(f"{data} is the agent's training data: benchmark on other clips")
 
 
+def choose_rules(agent_data: Path, task: dict, *, noise_gain: float = 0.0, capsules=None, episodes: int = 4,
+                 seed: int = 1) -> tuple[dict, dict]:
+    """On the agent's training data: the information-gain confusions, and the rule of highest mean return
+    there, ``{"name", "chosen_on": "agent-train", "mean_return_there"}``."""
+    env = _replay_env(agent_data, noise_gain=noise_gain, capsules=capsules, **task)
+    plan = schedule(env.unwrapped.capsule_ids, episodes, seed=seed, handovers=env.unwrapped.backend.handovers)
+    confusions = fit_confusions(env, plan)
+    rows, _ = play(env, rules(env, confusions), plan)
+    env.close()
+    best = max(rows, key=lambda n: rows[n]["mean_return"])
+    return confusions, {"name": best, "chosen_on": "agent-train", "mean_return_there": rows[best]["mean_return"]}
+
+
+def measure(data: Path, agent_data: Path, task: dict, confusions: dict, models: dict[str, Path], *,
+            noise_gain: float = 0.0, capsules=None, episodes: int = 4, seed: int = 0):
+    """On the benchmark data: every rule and every model of ``models`` ({name: model.zip}) on the same episodes.
+
+    Returns (rows by name, episodes by name, the plan of (capsule, hand-over, seed))."""
+    env = _replay_env(data, noise_gain=noise_gain, capsules=capsules, **task)
+    _check_benchmark_data(env, data, agent_data)
+    plan = schedule(env.unwrapped.capsule_ids, episodes, seed=seed, handovers=env.unwrapped.backend.handovers)
+    policies = rules(env, confusions)
+    for name, path in models.items():
+        learned = LearnedPolicy(path, name=name)
+        learned.check_spaces(env)
+        policies.append(learned)
+    rows, runs = play(env, policies, plan)
+    env.close()
+    return rows, runs, plan
+
+
+def report(rows: dict, runs: dict, plan, best_rule: dict, *, learned: str | None = None, **context) -> dict:
+    """The result of one benchmark: every rule's row, and for the model ``learned`` (named "learned" in it)
+    its row, its paired differences against every rule and the verdict."""
+    kept = {n: r for n, r in rows.items() if r["kind"] != "learned" or n == learned}
+    kept_runs = {n: runs[n] for n in kept}
+    if learned is not None:
+        kept["learned"], kept_runs["learned"] = kept.pop(learned), kept_runs.pop(learned)
+    result = {"policies": kept, "schedule": [list(p) for p in plan], **context, "best_rule": best_rule}
+    if learned is not None:
+        result["paired"] = paired(kept_runs)
+        result["verdict"] = verdict(kept, result["paired"], best_rule["name"])
+    return result, kept_runs
+
+
+def write(result: dict, runs: dict, confusions: dict, out: Path) -> None:
+    """``benchmark.json``, ``benchmark.md``, ``confusions.json`` and the plots into ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    InfoGainPolicy.save_confusions(confusions, out / "confusions.json")
+    learned = commands_by_material(runs["learned"]) if "learned" in runs else None
+    result["plotted"] = benchmark_plots(result, learned, out)  # the policies per_material.png compares
+    (out / "benchmark.json").write_text(json.dumps(result, indent=2) + "\n")
+    (out / "benchmark.md").write_text(markdown(result))
+
+
 def main(argv: list[str] | None = None) -> dict:
     import torch
 
-    import nico_shake_env  # noqa: F401  (registers NicoShake-v0)
+    import nico_shake_env  # noqa: F401  (registers the envs)
 
     parser = argparse.ArgumentParser(prog="evaluate.py", description=__doc__.splitlines()[0])
     parser.add_argument("--model", type=Path, default=None, help="a train_agent.py model.zip (optional)")
@@ -227,43 +283,17 @@ def main(argv: list[str] | None = None) -> dict:
     torch.set_num_threads(1)
     data = args.dataset or ensure_dataset(BENCHMARK, args.data_root)
     agent_data = args.agent_data or ensure_dataset(AGENT, args.data_root)
-    trained_with = {**agent_env_kwargs(args.model), **parse_pairs(args.env_kwargs)}
+    task = {**agent_env_kwargs(args.model), **parse_pairs(args.env_kwargs)}
     capsules = args.capsules.split(",") if args.capsules else None
+    models = {"learned": args.model} if args.model is not None else {}
     results = {}
     for gain in (float(g) for g in args.noise_gains.split(",")):
-        choose = _replay_env(agent_data, noise_gain=gain, capsules=capsules, **trained_with)
-        plan = schedule(choose.unwrapped.capsule_ids, args.episodes_per_handover, seed=args.seed + 1,
-                        handovers=choose.unwrapped.backend.handovers)
-        confusions = fit_confusions(choose, plan)
-        chosen, _ = play(choose, rules(choose, confusions), plan)
-        best_rule = max(chosen, key=lambda n: chosen[n]["mean_return"])
-        choose.close()
-
-        env = _replay_env(data, noise_gain=gain, capsules=capsules, **trained_with)
-        _check_benchmark_data(env, data, agent_data)
-        plan = schedule(env.unwrapped.capsule_ids, args.episodes_per_handover, seed=args.seed,
-                        handovers=env.unwrapped.backend.handovers)
-        policies = rules(env, confusions)
-        if args.model is not None:
-            learned = LearnedPolicy(args.model)
-            learned.check_spaces(env)
-            policies.append(learned)
-        rows, runs = play(env, policies, plan)
-        env.close()
-        result = {"policies": rows, "schedule": [list(p) for p in plan], "noise_gain": gain,
-                  "env_kwargs": trained_with,  # the agent's rules every policy played by (its config.json)
-                  "best_rule": {"name": best_rule, "chosen_on": "agent-train",
-                                "mean_return_there": chosen[best_rule]["mean_return"]}}
-        if "learned" in runs:
-            result["paired"] = paired(runs)
-            result["verdict"] = verdict(rows, result["paired"], best_rule)
-        out = args.out if gain == 0 else args.out / f"g{gain:g}"
-        out.mkdir(parents=True, exist_ok=True)
-        InfoGainPolicy.save_confusions(confusions, out / "confusions.json")
-        learned = commands_by_material(runs["learned"]) if "learned" in runs else None
-        result["plotted"] = benchmark_plots(result, learned, out)  # the policies per_material.png compares
-        (out / "benchmark.json").write_text(json.dumps(result, indent=2) + "\n")
-        (out / "benchmark.md").write_text(markdown(result))
+        common = {"noise_gain": gain, "capsules": capsules, "episodes": args.episodes_per_handover}
+        confusions, best_rule = choose_rules(agent_data, task, seed=args.seed + 1, **common)
+        rows, runs, plan = measure(data, agent_data, task, confusions, models, seed=args.seed, **common)
+        result, runs = report(rows, runs, plan, best_rule, learned="learned" if models else None, noise_gain=gain,
+                              env_kwargs=task)  # the agent's rules every policy played by (its config.json)
+        write(result, runs, confusions, args.out if gain == 0 else args.out / f"g{gain:g}")
         print(f"noise gain {gain:g}:\n{markdown(result)}")
         results[gain] = result
     return results

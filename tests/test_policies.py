@@ -46,7 +46,7 @@ def agent_data(tmp_path_factory):
 
 def _env(dataset, **kw):
     kw.setdefault("shake_budget", BUDGET)
-    return gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=str(dataset), capsules=CAPS, **kw)
+    return gym.make("nico_shake_env:NicoShake-v1", backend="replay", dataset=str(dataset), capsules=CAPS, **kw)
 
 
 def _plan(env, k):
