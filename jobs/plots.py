@@ -10,7 +10,7 @@ import numpy as np
 
 from nico_shake_env import MATERIALS
 
-__all__ = ["benchmark_plots", "learning_curve", "pareto_front"]
+__all__ = ["benchmark_plots", "learning_curve", "pareto_front", "pareto_plot"]
 
 
 def _pyplot():
@@ -109,3 +109,29 @@ def benchmark_plots(result: dict, commands_by_material: dict[str, Counter] | Non
         fig.savefig(out / "learned_actions.png", dpi=90)
         plt.close(fig)
     return shown
+
+
+def pareto_plot(rules: dict, learned: dict[float, list[tuple[float, float]]], path: Path) -> None:
+    """Accuracy against mean seconds: each rule kind's front over ``rules`` (rows by name), and the learned
+    agents (``{cost: [(mean seconds, accuracy) per run]}``) as their median with interquartile bars per cost."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for kind, color in (("fixed", "tab:blue"), ("threshold", "tab:orange"), ("vote", "tab:green")):
+        pts = [(r["mean_seconds"], r["accuracy"]) for r in rules.values() if r["kind"] == kind]
+        if pts:
+            ax.plot(*zip(*pareto_front(pts), strict=True), "-o", color=color, markersize=3, label=f"{kind} front")
+    for name, r in rules.items():
+        if r["kind"] == "infogain":
+            ax.plot(r["mean_seconds"], r["accuracy"], "D", color="black", label=name)
+    for cost, pts in sorted(learned.items()):
+        x, y = np.array(pts).T
+        (x0, x1, x2), (y0, y1, y2) = np.percentile(x, [25, 50, 75]), np.percentile(y, [25, 50, 75])
+        ax.errorbar(x1, y1, xerr=[[x1 - x0], [x2 - x1]], yerr=[[y1 - y0], [y2 - y1]], fmt="*", markersize=12,
+                    label=f"learned, cost {cost:g}/s ({len(pts)} runs)")
+    ax.set_xlabel("mean seconds of shaking per episode")
+    ax.set_ylabel("material accuracy")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)

@@ -224,3 +224,26 @@ def test_the_robot_trains_as_one_env(tmp_path):
 def test_missing_model_says_how_to_train(tmp_path):
     with pytest.raises(FileNotFoundError, match="train_agent.py"):
         LearnedPolicy(tmp_path / "nope.zip")
+
+
+def test_the_sweep_trains_seeds_plays_them_on_the_same_episodes_and_summarises_over_runs(dataset, agent_data,
+                                                                                          tmp_path):
+    from jobs.sweep import main as sweep_main
+
+    out = sweep_main(["--seeds", "2", "--costs", "0.05,0.2", "--timesteps", "256", "--workers", "1",
+                      "--agent-data", str(agent_data), "--benchmark-data", str(dataset), "--out", str(tmp_path),
+                      "--episodes-per-handover", "1", "--env-kwargs", f"shake_budget={BUDGET}"])
+    summary, runs = out["summary"], out["runs"]
+    assert len(runs) == 4 and summary["runs"] == 2 and summary["data_seeds"] == 1  # 2 costs x 2 seeds, 2 at 0.05
+    claim = [r for r in runs if r["cost"] == 0.05]
+    assert summary["learned_mean_return"]["mean"] == pytest.approx(np.mean([r["mean_return"] for r in claim]))
+    for r in claim:
+        gap = r["mean_return"] - r["verdict"]["best_rule_mean_return"]  # paired on the same episodes
+        assert r["vs_best_rule"]["return_diff"] == pytest.approx(gap)
+        assert r["verdict"]["best_rule"] == summary["best_rule"]["name"]
+    assert (tmp_path / "pareto.png").stat().st_size > 0 and (tmp_path / "sweep.md").read_text().count("\n") > 10
+    assert (tmp_path / "cost0.2" / "seed1" / "model.zip").is_file()
+    again = sweep_main(["--seeds", "2", "--costs", "0.05", "--timesteps", "256", "--workers", "1",
+                        "--agent-data", str(agent_data), "--benchmark-data", str(dataset), "--out", str(tmp_path),
+                        "--episodes-per-handover", "1", "--env-kwargs", f"shake_budget={BUDGET}"])
+    assert [r["mean_return"] for r in again["runs"]] == [r["mean_return"] for r in claim]  # trained once, replayed

@@ -1,0 +1,154 @@
+"""``python -m jobs.sweep``: the learned-versus-rules claim over training seeds and benchmark data seeds, and
+the trade-off over shaking costs.
+
+    python -m jobs.sweep --seeds 5 --data-seeds 2 [--costs 0.05,0.1,0.2] [--timesteps N] [--workers 2]
+
+Trains one agent per (shaking cost, training seed) on the plan's agent data (resumable: a seed whose
+``model.zip`` exists is not trained again), chooses the rules once on the agent's data at the task's cost (the
+env's default, 0.05), then plays every rule and every agent on each benchmark data seed's episodes. Writes to
+``--out``: ``sweep.json`` (per run, the learned policy's row, its paired differences against the best rule and
+the hindsight-best rule, and the verdict; over runs, mean and IQM with bootstrap intervals), ``sweep.md`` and
+``pareto.png`` (accuracy against mean seconds: the learned agents at each cost against the rules' fronts).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+from pathlib import Path
+
+from .benchmark import choose_rules, measure, report
+from .cli import parse_pairs
+from .data import AGENT, BENCHMARK, DATA_ROOT, PlannedDataset, ensure_dataset
+from .plots import pareto_plot
+from .stats import seed_summary
+from .zoo import ENV_ID
+
+__all__ = ["benchmark_data", "main"]
+
+TASK_COST = 0.05  # the env's default shaking cost: the task every policy is measured at
+
+
+def benchmark_data(k: int) -> PlannedDataset:
+    """The ``k``-th benchmark data seed of the plan (k = 0 is :data:`jobs.data.BENCHMARK`)."""
+    return BENCHMARK if k == 0 else replace(BENCHMARK, name=f"benchmark-{k}", seed=BENCHMARK.seed + k)
+
+
+def _train(job: tuple) -> Path:
+    """One agent: (seed, cost, out, agent data, timesteps, env kwargs) -> its model.zip (trained unless it exists)."""
+    from .train import train
+
+    seed, cost, out, data, timesteps, env_kwargs = job
+    if (out / "model.zip").is_file():
+        return out / "model.zip"
+    return train(seed=seed, out=out, dataset=data, timesteps=timesteps,
+                 env_kwargs={**env_kwargs, "cost_per_second": cost}, progress_bar=False)
+
+
+def _run_row(result: dict) -> dict:
+    rows, paired, v = result["policies"], result["paired"], result["verdict"]
+    best, hindsight = v["best_rule"], v["hindsight_best"]
+    return {"learned": rows["learned"], "best_rule": best, "hindsight_best": hindsight,
+            "vs_best_rule": paired[best], "vs_hindsight_best": paired[hindsight], "verdict": v}
+
+
+def main(argv: list[str] | None = None) -> dict:
+    import torch
+
+    import nico_shake_env  # noqa: F401  (registers the envs)
+
+    parser = argparse.ArgumentParser(prog="python -m jobs.sweep", description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=5, help="training seeds (default: %(default)s)")
+    parser.add_argument("--data-seeds", type=int, default=2, help="benchmark data seeds (default: %(default)s)")
+    parser.add_argument("--costs", default=f"{TASK_COST:g},0.1,0.2", help="shaking costs to train at (Pareto plot)")
+    parser.add_argument("--timesteps", type=int, default=None, help="default: n_timesteps of the hyperparams")
+    parser.add_argument("--episodes-per-handover", type=int, default=4)
+    parser.add_argument("--workers", type=int, default=2, help="agents trained at once")
+    parser.add_argument("--data-root", type=Path, default=DATA_ROOT)
+    parser.add_argument("--agent-data", type=Path, default=None, help="default: the plan's, under --data-root")
+    parser.add_argument("--benchmark-data", default=None,
+                        help="comma-separated folders, one per data seed (default: the plan's, under --data-root)")
+    parser.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="more of the task's arguments, for training and benchmark alike (not the cost)")
+    parser.add_argument("--out", type=Path, default=Path("runs/sweep"))
+    args = parser.parse_args(argv)
+    torch.set_num_threads(1)
+    costs = [float(c) for c in args.costs.split(",")]
+    if TASK_COST not in costs:
+        costs.insert(0, TASK_COST)
+    extra = parse_pairs(args.env_kwargs)
+    if "cost_per_second" in extra:
+        parser.error("--env-kwargs: the costs are --costs; the task's is the env's default")
+    agent_data = args.agent_data or ensure_dataset(AGENT, args.data_root)
+    datas = ([Path(p) for p in args.benchmark_data.split(",")] if args.benchmark_data else
+             [ensure_dataset(benchmark_data(k), args.data_root) for k in range(args.data_seeds)])
+    jobs = [(seed, cost, args.out / f"cost{cost:g}" / f"seed{seed}", agent_data, args.timesteps, extra)
+            for cost in costs for seed in range(args.seeds)]
+    if args.workers > 1:
+        with ProcessPoolExecutor(args.workers) as pool:
+            paths = list(pool.map(_train, jobs))
+    else:
+        paths = [_train(job) for job in jobs]
+    models = {f"learned@cost{cost:g}/seed{seed}": path for (seed, cost, *_), path in zip(jobs, paths, strict=True)}
+    task = {"env_id": f"nico_shake_env:{ENV_ID}", **{k: v for k, v in extra.items() if k != "capsules"},
+            "cost_per_second": TASK_COST}
+    confusions, best_rule = choose_rules(agent_data, task, episodes=args.episodes_per_handover, seed=1)
+    runs, fronts = [], None
+    for k, data in enumerate(datas):
+        rows, episodes, plan = measure(data, agent_data, task, confusions, models, episodes=args.episodes_per_handover)
+        fronts = fronts or {n: r for n, r in rows.items() if r["kind"] != "learned"}
+        for name in models:
+            cost, seed = name.split("@cost")[1].split("/seed")
+            result, _ = report(rows, episodes, plan, best_rule, learned=name)
+            runs.append({"cost": float(cost), "seed": int(seed), "data_seed": k, "accuracy": rows[name]["accuracy"],
+                         "mean_seconds": rows[name]["mean_seconds"], "mean_return": rows[name]["mean_return"],
+                         **(_run_row(result) if float(cost) == TASK_COST else {})})
+    claim = [r for r in runs if r["cost"] == TASK_COST]
+    summary = {
+        "runs": len(claim), "training_seeds": args.seeds, "data_seeds": len(datas), "best_rule": best_rule,
+        "learned_mean_return": seed_summary([r["mean_return"] for r in claim]),
+        "learned_accuracy": seed_summary([r["accuracy"] for r in claim]),
+        "return_diff_vs_best_rule": seed_summary([r["vs_best_rule"]["return_diff"] for r in claim]),
+        "return_diff_vs_hindsight_best": seed_summary([r["vs_hindsight_best"]["return_diff"] for r in claim]),
+        "runs_whose_paired_interval_is_above_0": sum(r["vs_best_rule"]["return_diff_ci95"][0] > 0 for r in claim),
+        "runs_whose_verdict_holds": sum(r["verdict"]["holds"] for r in claim),
+    }
+    args.out.mkdir(parents=True, exist_ok=True)
+    points = {cost: [(r["mean_seconds"], r["accuracy"]) for r in runs if r["cost"] == cost] for cost in costs}
+    pareto_plot(fronts, points, args.out / "pareto.png")
+    out = {"summary": summary, "runs": runs, "task": task, "costs": costs}
+    (args.out / "sweep.json").write_text(json.dumps(out, indent=2) + "\n")
+    (args.out / "sweep.md").write_text(_markdown(summary, claim))
+    print(_markdown(summary, claim))
+    return out
+
+
+def _markdown(summary: dict, claim: list[dict]) -> str:
+    def fmt(s: dict) -> str:
+        return (f"{s['mean']:+.3f} [{s['mean_ci95'][0]:+.3f}, {s['mean_ci95'][1]:+.3f}] (IQM {s['iqm']:+.3f} "
+                f"[{s['iqm_ci95'][0]:+.3f}, {s['iqm_ci95'][1]:+.3f}])")
+
+    lines = [f"{summary['runs']} runs ({summary['training_seeds']} training seeds x {summary['data_seeds']} benchmark "
+             f"data seeds); best rule chosen on the agent's data: {summary['best_rule']['name']}", "",
+             "| over runs (mean [95 % CI], IQM [95 % CI]) | |", "|---|---|",
+             f"| learned mean return | {fmt(summary['learned_mean_return'])} |",
+             f"| learned accuracy | {fmt(summary['learned_accuracy'])} |",
+             f"| return, learned minus best rule | {fmt(summary['return_diff_vs_best_rule'])} |",
+             f"| return, learned minus hindsight-best rule | {fmt(summary['return_diff_vs_hindsight_best'])} |",
+             f"| runs whose paired interval against the best rule is above 0 | "
+             f"{summary['runs_whose_paired_interval_is_above_0']} of {summary['runs']} |",
+             f"| runs whose verdict holds | {summary['runs_whose_verdict_holds']} of {summary['runs']} |", "",
+             "| seed | data seed | return | accuracy | vs best rule | 95 % CI | hindsight best | vs it |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in claim:
+        b, h = r["vs_best_rule"], r["vs_hindsight_best"]
+        lines.append(f"| {r['seed']} | {r['data_seed']} | {r['mean_return']:.3f} | {r['accuracy']:.3f} | "
+                     f"{b['return_diff']:+.3f} | [{b['return_diff_ci95'][0]:+.3f}, {b['return_diff_ci95'][1]:+.3f}] | "
+                     f"{r['hindsight_best']} | {h['return_diff']:+.3f} |")
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    main()
