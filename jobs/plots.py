@@ -38,6 +38,17 @@ def learning_curve(curve: list, path: Path) -> None:
     plt.close(fig)
 
 
+def _save_tradeoff(plt, fig, ax, path: Path) -> None:
+    """Label an accuracy-against-seconds plot and write it."""
+    ax.set_xlabel("mean seconds of shaking per episode")
+    ax.set_ylabel("material accuracy")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
 def pareto_front(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
     """The (cost, accuracy) points no other point beats on both (less cost, more accuracy), by cost."""
     front: list[tuple[float, float]] = []
@@ -72,13 +83,7 @@ def benchmark_plots(result: dict, commands_by_material: dict[str, Counter] | Non
     if best in rows:
         ax.plot(rows[best]["mean_seconds"], rows[best]["accuracy"], "o", mfc="none", mec="black", markersize=12,
                 label=f"best rule on the agent's data: {best}")
-    ax.set_xlabel("mean seconds of shaking per episode")
-    ax.set_ylabel("material accuracy")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out / "tradeoff.png", dpi=90)
-    plt.close(fig)
+    _save_tradeoff(plt, fig, ax, out / "tradeoff.png")
 
     budget = max((int(n.split("@")[0].split("-")[1]) for n, r in rows.items() if r["kind"] == "fixed"), default=1)
     wanted = ["fixed-1@0deg-1Hz", f"fixed-{budget}@0deg-1Hz", best, "infogain", "learned"]
@@ -128,10 +133,4 @@ def pareto_plot(rules: dict, learned: dict[float, list[tuple[float, float]]], pa
         (x0, x1, x2), (y0, y1, y2) = np.percentile(x, [25, 50, 75]), np.percentile(y, [25, 50, 75])
         ax.errorbar(x1, y1, xerr=[[x1 - x0], [x2 - x1]], yerr=[[y1 - y0], [y2 - y1]], fmt="*", markersize=12,
                     label=f"learned, cost {cost:g}/s ({len(pts)} runs)")
-    ax.set_xlabel("mean seconds of shaking per episode")
-    ax.set_ylabel("material accuracy")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _save_tradeoff(plt, fig, ax, path)
