@@ -80,13 +80,13 @@ def ensure_dataset(planned: PlannedDataset, root: str | Path = DATA_ROOT, *, wor
 def _stale(path: Path, planned: PlannedDataset) -> str | None:
     """How the dataset at ``path`` differs from ``planned`` (simulator version, shakes, seed), or None."""
     from nico_shake_env import SIM_VERSION
+    from nico_shake_env.dataset import recorded_sim_version
 
     meta = path / "dataset.json"
     if not meta.is_file():
         return None
     info = json.loads(meta.read_text())
-    recorded = str(info.get("backend_settings", {}).get("sim_version"))
-    if recorded != SIM_VERSION:
+    if (recorded := recorded_sim_version(info)) != SIM_VERSION:
         return f"by simulator version {recorded}, not {SIM_VERSION}"
     if (info.get("shakes"), info.get("seed")) != (GRID_SHAKES, planned.seed):
         return f"with {info.get('shakes')} shakes per hand-over and seed {info.get('seed')}"
