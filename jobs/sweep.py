@@ -2,6 +2,7 @@
 the trade-off over shaking costs.
 
     python -m jobs.sweep --seeds 5 --data-seeds 2 [--costs 0.05,0.1,0.2] [--timesteps N] [--workers 2]
+                         [--executor ray [--ray-address ADDR]]
 
 Trains one agent per (shaking cost, training seed) on the plan's agent data (resumable: a seed whose
 ``model.zip`` exists is not trained again), chooses the rules once on the agent's data at the task's cost (the
@@ -15,9 +16,10 @@ from __future__ import annotations
 
 import argparse
 import json
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from pathlib import Path
+
+from nico_shake_env.parallel import EXECUTORS, ordered_map
 
 from .benchmark import choose_rules, measure, report
 from .cli import parse_pairs
@@ -65,7 +67,10 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--costs", default=f"{TASK_COST:g},0.1,0.2", help="shaking costs to train at (Pareto plot)")
     parser.add_argument("--timesteps", type=int, default=None, help="default: n_timesteps of the hyperparams")
     parser.add_argument("--episodes-per-handover", type=int, default=4)
-    parser.add_argument("--workers", type=int, default=2, help="agents trained at once")
+    parser.add_argument("--workers", type=int, default=2, help="agents trained at once, one CPU each")
+    parser.add_argument("--executor", default="local", choices=EXECUTORS,
+                        help="local processes, or Ray tasks (pip install 'nico-shake[scale]')")
+    parser.add_argument("--ray-address", default=None, help="a running Ray cluster (default: start Ray here)")
     parser.add_argument("--data-root", type=Path, default=DATA_ROOT)
     parser.add_argument("--agent-data", type=Path, default=None, help="default: the plan's, under --data-root")
     parser.add_argument("--benchmark-data", default=None,
@@ -86,11 +91,7 @@ def main(argv: list[str] | None = None) -> dict:
              [ensure_dataset(benchmark_data(k), args.data_root) for k in range(args.data_seeds)])
     jobs = [(seed, cost, args.out / f"cost{cost:g}" / f"seed{seed}", agent_data, args.timesteps, extra)
             for cost in costs for seed in range(args.seeds)]
-    if args.workers > 1:
-        with ProcessPoolExecutor(args.workers) as pool:
-            paths = list(pool.map(_train, jobs))
-    else:
-        paths = [_train(job) for job in jobs]
+    paths = list(ordered_map(_train, jobs, workers=args.workers, executor=args.executor, address=args.ray_address))
     models = {f"learned@cost{cost:g}/seed{seed}": path for (seed, cost, *_), path in zip(jobs, paths, strict=True)}
     task = {"env_id": f"nico_shake_env:{ENV_ID}", **{k: v for k, v in extra.items() if k != "capsules"},
             "cost_per_second": TASK_COST}

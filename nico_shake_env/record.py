@@ -17,8 +17,7 @@ from __future__ import annotations
 
 import argparse
 import itertools
-from collections.abc import Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -29,6 +28,7 @@ from .backends import make_backend
 from .capsules import CAPSULES, MATERIALS, get_capsule
 from .commands import DEFAULT_ANGLES_DEG, DEFAULT_FREQUENCIES_HZ, ShakeCommand
 from .dataset import DatasetWriter
+from .parallel import EXECUTORS, ordered_map
 from .recording import loudest_window
 
 __all__ = ["PAPER_CLIP_S", "Episode", "main", "plan_episodes", "record"]
@@ -95,17 +95,21 @@ def record(
     workers: int = 1,
     progress: bool = True,
     backend_options: dict | None = None,
+    executor: str = "local",
+    ray_address: str | None = None,
 ) -> Path:
     """Record (or resume recording) a dataset into ``out``; returns ``out``.
 
     ``backend_options`` go to the backend's constructor (e.g. ``dummy_io=True, audio_file=...`` for the
-    robot's dry run). The robot records in this process, with one worker, hand-over by hand-over.
+    robot's dry run). The robot records in this process, with one worker, hand-over by hand-over. Hand-overs
+    run on ``workers`` local processes or, with ``executor="ray"``, as Ray tasks (``ray_address``: a running
+    cluster); either way this process writes their clips in the plan's order, so the files do not depend on it.
     """
     global _BACKEND
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
-    if backend == "nico" and workers > 1:
-        raise ValueError("the robot records with one worker (there is one arm)")
+    if backend == "nico" and (workers > 1 or executor != "local"):
+        raise ValueError("the robot records with one local worker (there is one arm)")
     options = dict(backend_options or {})
     capsule_ids = [get_capsule(c).id for c in (capsules or [c.id for c in CAPSULES])]
     episodes = plan_episodes(protocol, capsule_ids, shakes=shakes, handovers=handovers)
@@ -128,7 +132,8 @@ def record(
     todo = [e for e in episodes if any(e.clip_id(i) not in writer.done for i in range(len(e.commands)))]
     jobs = [(backend, options, e, seed, clip_s) for e in todo]
     bar = tqdm(total=sum(len(e.commands) for e in todo), desc="recording", unit="clip", disable=not progress)
-    for episode, clips in zip(todo, _map(jobs, workers), strict=True):
+    finished = ordered_map(_run_episode, jobs, workers=workers, executor=executor, address=ray_address)
+    for episode, clips in zip(todo, finished, strict=True):
         capsule = get_capsule(episode.capsule_id)
         for i, audio in clips:
             clip_id = episode.clip_id(i)
@@ -153,15 +158,6 @@ def _movement_counts(commands: Sequence[ShakeCommand]) -> dict[str, int]:
     return counts
 
 
-def _map(jobs: list, workers: int) -> Iterator:
-    """Episodes in order, from ``workers`` processes (results stream to the writer as they come)."""
-    if workers <= 1:
-        yield from map(_run_episode, jobs)
-        return
-    with ProcessPoolExecutor(workers) as pool:
-        yield from pool.map(_run_episode, jobs)
-
-
 def main(argv: list[str] | None = None) -> Path:
     parser = argparse.ArgumentParser(description="Record a dataset of shakes from a backend.")
     parser.add_argument("--out", type=Path, required=True)
@@ -171,7 +167,10 @@ def main(argv: list[str] | None = None) -> Path:
     parser.add_argument("--shakes", type=int, default=None, help="per capsule and hand-over")
     parser.add_argument("--handovers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--workers", type=int, default=1, help="hand-overs recorded at once")
+    parser.add_argument("--executor", default="local", choices=EXECUTORS,
+                        help="local processes, or Ray tasks (pip install 'nico-shake[scale]')")
+    parser.add_argument("--ray-address", default=None, help="a running Ray cluster (default: start Ray here)")
     parser.add_argument("--no-progress", action="store_true")
     parser.add_argument("--dummy-io", action="store_true", help="nico: the dry run, pypot's dummy controller")
     parser.add_argument("--audio-file", type=Path, default=None, help="nico: ears fed from this file (dry run)")
@@ -186,7 +185,7 @@ def main(argv: list[str] | None = None) -> Path:
     out = record(args.out, backend=args.backend, protocol=args.protocol,
                  capsules=args.capsules.split(",") if args.capsules else None, shakes=args.shakes,
                  handovers=args.handovers, seed=args.seed, workers=args.workers, progress=not args.no_progress,
-                 backend_options=options)
+                 backend_options=options, executor=args.executor, ray_address=args.ray_address)
     print(f"dataset in {out}")
     return out
 

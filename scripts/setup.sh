@@ -11,4 +11,4 @@ fi
 [ -x .venv/bin/python ] || python3 -m venv .venv
 .venv/bin/pip install -q --upgrade pip
 .venv/bin/pip install -q -c constraints.txt torch==2.13.0
-.venv/bin/pip install -q -c constraints.txt -e ".[dev,robot]"
+.venv/bin/pip install -q -c constraints.txt -e ".[dev,robot,scale]"

@@ -1,0 +1,74 @@
+"""Past one machine: the same results on Ray as on local processes (needs the `scale` extra; skipped without it).
+
+Ray starts here small (2 CPUs, no dashboard, no usage statistics), as on a laptop; a cluster only changes the
+address.
+"""
+
+import os
+import threading
+import time
+
+import pytest
+
+ray = pytest.importorskip("ray", reason="Ray is not installed: pip install 'nico-shake[scale]'")
+
+from nico_shake_env.parallel import init_ray  # noqa: E402
+from nico_shake_env.record import record  # noqa: E402
+
+CAPS = ["rice-1", "coins-2"]
+
+
+@pytest.fixture(scope="module")
+def local_ray():
+    start = time.perf_counter()
+    init_ray(num_cpus=2)
+    print(f"Ray started in {time.perf_counter() - start:.1f} s")
+    yield ray
+    ray.shutdown()
+
+
+def _record(out, **kw):
+    record(out, protocol="grid", capsules=CAPS, shakes=3, handovers=2, seed=4, progress=False, **kw)
+    return (out / "manifest.csv").read_bytes()
+
+
+def test_a_recording_on_ray_is_byte_identical_to_one_worker(local_ray, tmp_path):
+    assert _record(tmp_path / "ray", workers=2, executor="ray") == _record(tmp_path / "one", workers=1)
+
+
+def test_a_killed_worker_is_retried_and_the_recording_completes_unchanged(local_ray, tmp_path):
+    import psutil
+
+    killed = []
+
+    def kill_one_episode_worker():
+        deadline = time.monotonic() + 120
+        while not killed and time.monotonic() < deadline:
+            for proc in psutil.process_iter(["pid", "cmdline"]):
+                if "_run_episode" in " ".join(proc.info["cmdline"] or []):
+                    os.kill(proc.info["pid"], 9)
+                    killed.append(proc.info["pid"])
+                    return
+            time.sleep(0.05)
+
+    killer = threading.Thread(target=kill_one_episode_worker)
+    killer.start()
+    on_ray = _record(tmp_path / "ray", workers=2, executor="ray")
+    killer.join()
+    assert killed, "no Ray worker was seen running a hand-over"
+    assert on_ray == _record(tmp_path / "one", workers=1)
+
+
+def test_training_seeds_on_ray_give_the_local_sweep(local_ray, tmp_path):
+    from jobs.sweep import main as sweep_main
+
+    for name, seed in (("agent", 8), ("bench", 9)):
+        record(tmp_path / name, protocol="grid", capsules=CAPS, shakes=18, handovers=1, seed=seed, progress=False)
+    common = ["--seeds", "2", "--costs", "0.05", "--timesteps", "256", "--workers", "2", "--episodes-per-handover",
+              "2", "--agent-data", str(tmp_path / "agent"), "--benchmark-data", str(tmp_path / "bench"),
+              "--env-kwargs", "shake_budget=2"]
+    on_ray = sweep_main([*common, "--executor", "ray", "--out", str(tmp_path / "ray")])
+    local = sweep_main([*common, "--executor", "local", "--out", str(tmp_path / "local")])
+    assert [(r["seed"], r["mean_return"], r["accuracy"]) for r in on_ray["runs"]] == \
+           [(r["seed"], r["mean_return"], r["accuracy"]) for r in local["runs"]]
+    assert on_ray["summary"]["runs"] == 2
