@@ -38,6 +38,7 @@ from policies import (
     VotePolicy,
     fit_confusions,
     rollout,
+    rollout_one_movement,
     schedule,
 )
 
@@ -96,12 +97,21 @@ def rules(env, confusions: dict) -> list:
 
 
 def play(env, policies, plan) -> tuple[dict[str, dict], dict[str, list[Episode]]]:
-    """Every policy on the same ``plan``: (rows by name, episodes by name)."""
-    rows, runs = {}, {}
+    """Every policy on the same ``plan``: (rows by name, episodes by name). The one-movement rules of a movement
+    are read off one trajectory per episode (:func:`~policies.rollout.rollout_one_movement`), the others rolled
+    out one by one."""
+    by_command: dict[ShakeCommand, list] = {}
     for policy in policies:
-        runs[policy.name] = episodes = rollout(policy, env, plan)
-        rows[policy.name] = summarise(policy, episodes)
-    return rows, runs
+        if isinstance(policy, FixedPolicy | ThresholdPolicy | VotePolicy):
+            by_command.setdefault(policy.command, []).append(policy)
+    runs = {}
+    for command, group in by_command.items():
+        runs.update(rollout_one_movement(group, env, plan, command))
+    for policy in policies:
+        if policy.name not in runs:
+            runs[policy.name] = rollout(policy, env, plan)
+    rows = {p.name: summarise(p, runs[p.name]) for p in policies}
+    return rows, {p.name: runs[p.name] for p in policies}
 
 
 def paired(runs: dict[str, list[Episode]], of: str = "learned") -> dict[str, dict]:

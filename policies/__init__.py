@@ -3,11 +3,11 @@
 from .base import COMMIT, Policy, action_of
 from .infogain import InfoGainPolicy, fit_confusions
 from .learned import ALGOS, LearnedPolicy, algo_class
-from .rollout import Episode, rollout, schedule
+from .rollout import Episode, rollout, rollout_one_movement, schedule
 from .rules import PAPER_COMMAND, FixedPolicy, RandomPolicy, ThresholdPolicy, VotePolicy
 
 __all__ = [
     "ALGOS", "COMMIT", "PAPER_COMMAND", "Episode", "FixedPolicy", "InfoGainPolicy", "LearnedPolicy", "Policy",
     "RandomPolicy", "ThresholdPolicy", "VotePolicy", "action_of", "algo_class", "fit_confusions", "rollout",
-    "schedule",
+    "rollout_one_movement", "schedule",
 ]

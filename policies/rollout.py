@@ -5,9 +5,11 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from .base import Policy
+from nico_shake_env import ShakeCommand
 
-__all__ = ["Episode", "rollout", "schedule"]
+from .base import COMMIT, Policy, action_of
+
+__all__ = ["Episode", "rollout", "rollout_one_movement", "schedule"]
 
 
 @dataclass(frozen=True)
@@ -59,4 +61,50 @@ def rollout(policy: Policy, env, plan: Sequence[tuple[str, int | None, int]]) ->
         out.append(Episode(capsule, info["handover"], seed, info["material"], info["predicted_material"],
                            bool(info.get("is_success")), info["weight_g"], info["predicted_weight_g"], info["shakes"],
                            info["seconds"], ret, tuple(commands)))
+    return out
+
+
+def rollout_one_movement(policies: Sequence[Policy], env, plan: Sequence[tuple[str, int | None, int]],
+                         command: ShakeCommand) -> dict[str, list[Episode]]:
+    """Policies that shake only with ``command`` until they commit, each on every episode of ``plan``, as
+    :func:`rollout` would play them, from one trajectory per episode.
+
+    Until it commits, such a policy does what the others do, so one run of the whole shake budget per episode
+    serves them all: each policy's ``act`` is asked at every step of it, and committing after ``n`` shakes
+    is read off it with :meth:`~nico_shake_env.envs.NicoShakeEnv.answer_terms`. A policy that asks for another
+    action is an error. Returns {policy name: episodes}.
+    """
+    inner = env.unwrapped
+    shake = action_of(env, command)
+    out: dict[str, list[Episode]] = {p.name: [] for p in policies}
+    for capsule, handover, seed in plan:
+        obs, info = env.reset(seed=seed, options={"capsule": capsule, "handover": handover})
+        steps = [(obs, info, 0.0, None)]  # (obs, info, reward of the step, reward committing then)
+        terminated = False
+        while not terminated:
+            obs, reward, terminated, _, info = env.step(shake)
+            terms = inner.answer_terms()
+            steps.append((obs, info, reward, terms["reward_material"] + terms["reward_weight"]))
+        last = len(steps) - 1  # the budget is spent there: the env committed with that shake
+        for policy in policies:
+            policy.reset()
+            n = 0
+            while n < last:
+                action = policy.act(*steps[n][:2])
+                if action == COMMIT:
+                    break
+                if action != shake:
+                    raise ValueError(f"{policy.name} asked for action {action}, not only {command}'s ({shake})")
+                n += 1
+            ret = 0.0
+            for i in range(1, n + 1):  # summed as rollout sums them
+                ret += steps[i][2]
+            if n < last:
+                ret += steps[n][3]
+            info = steps[n][1]
+            out[policy.name].append(Episode(capsule, info["handover"], seed, info["material"],
+                                            info["predicted_material"], info["predicted_material"] == info["material"],
+                                            info["weight_g"], info["predicted_weight_g"], info["shakes"],
+                                            info["seconds"], ret,
+                                            ((command.angle_deg, command.frequency_hz, command.count),) * n))
     return out

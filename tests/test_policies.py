@@ -247,3 +247,18 @@ def test_the_sweep_trains_seeds_plays_them_on_the_same_episodes_and_summarises_o
                         "--agent-data", str(agent_data), "--benchmark-data", str(dataset), "--out", str(tmp_path),
                         "--episodes-per-handover", "1", "--env-kwargs", f"shake_budget={BUDGET}"])
     assert [r["mean_return"] for r in again["runs"]] == [r["mean_return"] for r in claim]  # trained once, replayed
+
+
+def test_rules_read_off_one_trajectory_equal_their_own_rollouts(dataset):
+    from policies import rollout_one_movement
+
+    env = _env(dataset)
+    plan = _plan(env, 2)
+    command = ShakeCommand(90.0, 0.75)
+    rules = [FixedPolicy(env, 1, command), FixedPolicy(env, BUDGET, command), ThresholdPolicy(env, 0.9, command),
+             ThresholdPolicy(env, 0.0, command), VotePolicy(env, command=command)]
+    shared = rollout_one_movement(rules, env, plan, command)
+    for policy in rules:
+        assert shared[policy.name] == rollout(policy, env, plan), policy.name  # the same episodes, to the bit
+    with pytest.raises(ValueError, match="not only"):
+        rollout_one_movement([FixedPolicy(env, 2, ShakeCommand(0.0, 1.0))], env, plan, command)

@@ -222,7 +222,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
             terms["reward_shake"] = -self.cost_per_second * command.duration_s
         commit = command is None or self._shakes >= self.shake_budget
         if commit:
-            terms.update(self._answer_terms())
+            terms.update(self.answer_terms())
             self._done = True
         reward = terms["reward_shake"] + terms["reward_material"] + terms["reward_weight"]
         info = self._info(terms, self._capsule_id_loaded())
@@ -264,7 +264,9 @@ class NicoShakeEnv(gym.Env, EzPickle):
         self._last_command = command
         self._last = rec
 
-    def _answer_terms(self) -> dict:
+    def answer_terms(self) -> dict:
+        """The reward terms committing now would give (``reward_material``, ``reward_weight``), without
+        committing: what an offline reading of many stopping rules off one trajectory needs."""
         capsule = self._capsule
         if capsule is None:
             return {"reward_material": 0.0, "reward_weight": 0.0}
