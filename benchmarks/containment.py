@@ -1,10 +1,10 @@
 """Containment stress: does any grain ever leave the capsule?
 
-Every capsule, ``--seeds`` hand-overs each, three hard commands in a row (0 deg at 2 Hz, 90 deg at 2 Hz,
-45 deg at 1 Hz, two shakes each). Prints the runs in which a grain ended outside the interior, the 99.9th
-percentile grain speed relative to the capsule, and the physics speed.
+Every capsule, ``--seeds`` hand-overs each, every movement of the env's grid and the hardest, 2 Hz at 0 and
+90 degrees, in a row (two shakes each, the wrist tilting between them). Prints the runs in which a grain ended
+outside the interior, the 99.9th percentile grain speed relative to the capsule, and the physics speed.
 
-    python benchmarks/containment.py [--seeds 2]
+    python benchmarks/containment.py [--seeds 1]
 """
 
 from __future__ import annotations
@@ -15,16 +15,18 @@ import time
 import numpy as np
 
 from nico_shake_env import CAPSULES, ShakeCommand
+from nico_shake_env.commands import DEFAULT_ANGLES_DEG, DEFAULT_FREQUENCIES_HZ
 from nico_shake_env.physics.scene import build_scene
 from nico_shake_env.physics.shaker import Shaker, interior_distance
 from nico_shake_env.physics.trajectory import plan_shakes
 
-COMMANDS = (ShakeCommand(0, 2.0, 2), ShakeCommand(90, 2.0, 2), ShakeCommand(45, 1.0, 2))
+COMMANDS = tuple(ShakeCommand(a, f, 2) for a in DEFAULT_ANGLES_DEG for f in DEFAULT_FREQUENCIES_HZ) + (
+    ShakeCommand(0, 2.0, 2), ShakeCommand(90, 2.0, 2))
 
 
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=2)
+    parser.add_argument("--seeds", type=int, default=1)
     args = parser.parse_args(argv)
     escapes, runs, wall, simulated, speeds = [], 0, 0.0, 0.0, []
     for seed in range(args.seeds):

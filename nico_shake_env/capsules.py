@@ -86,7 +86,7 @@ class ShellModel:
     mode_freqs: tuple[float, ...] = (750.0, 1450.0, 2100.0, 4100.0, 6600.0, 9700.0)
     # PP loss factor eta ~ 0.05-0.1 (Ashby), T60 = 2.2 / (eta f); the grasping fingers add damping (tuned).
     mode_t60: tuple[float, ...] = (0.035, 0.025, 0.02, 0.012, 0.008, 0.006)
-    mode_gains: tuple[float, ...] = (0.3, 0.9, 1.0, 0.8, 0.6, 0.35)  # tuned to the real NICO clip's spectrum
+    mode_gains: tuple[float, ...] = (0.3, 0.9, 1.0, 1.4, 1.4, 0.6)  # tuned to the real NICO clip's spectrum
 
     @property
     def inner_radius(self) -> float:
@@ -113,17 +113,23 @@ def _sphere_mass(diameter: float, density: float) -> float:
 MATERIAL_MODELS: dict[str, MaterialModel] = {
     # 1-cent euro coins: 2.30 g, 16.25 mm, 1.67 mm thick, copper-plated steel (European Central Bank).
     # Kirchhoff plate theory puts the (2,0) mode of such a disc near 32 kHz, out of hearing; the audible ring
-    # of a small-coin clink is carried by three high modes with long decay (tuned).
+    # of a small-coin clink is carried by three high modes with long decay (tuned). Below 8 kHz a coin is heard
+    # by its rigid-body radiation during the steel-on-steel contact (a few tens of microseconds: a flat click
+    # spectrum to 10 kHz), so the click is as strong as the ring (click_gain 0.4 -> 1.0: the 4-8 kHz share had
+    # been 6.6 dB under the real clip's).
     "coins": MaterialModel(
         "coins", "cylinder", (0.008125, 0.000835), 2.30e-3, 6650.0, 200e9, 0.29, 0.55, 0.3,
-        mode_freqs=(9600.0, 13800.0, 18900.0), mode_t60=(0.25, 0.18, 0.12), mode_jitter=0.01, click_gain=0.4,
+        mode_freqs=(9600.0, 13800.0, 18900.0), mode_t60=(0.25, 0.18, 0.12), mode_jitter=0.01, click_gain=1.0,
     ),
-    # Broken bottle glass, shards ~6 x 5 x 1.5 mm, soda-lime glass 2.5 g/cm^3, E = 70 GPa (MatWeb); the
-    # shards ring briefly at high frequencies (tuned), unlike gravel.
+    # Broken bottle glass, shards ~6 x 5 x 1.5 mm, soda-lime glass 2.5 g/cm^3, E = 70 GPa (MatWeb). A shard's
+    # lowest bending mode, 0.16 h / L^2 sqrt(E / rho (1 - nu^2)) with h = 1.5 mm, L = 6 mm, is near 36 kHz: like
+    # a gravel grain of the same size and stiffness it does not ring audibly, both are heard by the brief, bright
+    # contact of a hard few-millimetre fragment (T60 35 -> 14 ms, click 0.8 -> 1.0, as gravel). What still tells
+    # them apart is the shards' flat shape (a higher, more spread band) and the fill: fewer, lighter pieces.
     "glass": MaterialModel(
         "glass", "box", (0.003, 0.0025, 0.00075), 2500.0 * 0.006 * 0.005 * 0.0015, 2500.0, 70e9, 0.22,
-        0.45, 0.4, mode_freqs=(7200.0, 11500.0, 16500.0), mode_t60=(0.035, 0.025, 0.018), mode_jitter=0.2,
-        click_gain=0.8,
+        0.45, 0.4, mode_freqs=(7200.0, 11500.0, 16500.0), mode_t60=(0.014, 0.010, 0.008), mode_jitter=0.25,
+        click_gain=1.0,
     ),
     # Fine gravel, 4-6 mm (ISO 14688 fine gravel 2-6.3 mm), quartz 2.65 g/cm^3, E ~ 50 GPa; rock is lossy:
     # short, dull clicks (tuned).
@@ -132,17 +138,22 @@ MATERIAL_MODELS: dict[str, MaterialModel] = {
         mode_freqs=(6800.0, 10500.0, 15000.0), mode_t60=(0.012, 0.009, 0.007), mode_jitter=0.25,
         click_gain=1.0,
     ),
-    # Dried herbs (oregano): flakes of ~1.5 mg, bulk density ~0.15 g/cm^3, soft (E ~ 0.1 GPa): many, quiet,
-    # dull rustling. Rendered by the granular layer.
+    # Dried herbs (oregano): flakes of ~1.5 mg, bulk density ~0.15 g/cm^3, soft (E ~ 0.1 GPa): many and quiet.
+    # A dried leaf flake has no ringing mode of its own: it is a thin brittle membrane whose collisions crackle,
+    # broadband from 2 to 8 kHz as crumpled dry leaves do, not a dull 1.8 kHz resonance (that band made herbs
+    # the easiest material, 1.00 against the paper's 0.88). Rendered by the granular layer.
     "herbs": MaterialModel(
         "herbs", "sphere", (0.0003,), 1.5e-6, 400.0, 0.1e9, 0.3, 0.15, 0.8,
-        mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=0.0, granular=True, grain_band=(1800.0, 0.8),
+        mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=0.0, granular=True, grain_band=(3800.0, 0.6),
     ),
     # The paper does not say which nuts; 30.1 g of edible nuts would fill ~50 cm^3, twice the capsule's
     # 22 cm^3, so these are steel M4 hex nuts (ISO 4032: 7 mm across flats, 3.2 mm high, ~0.8 g).
+    # A nut's own ring modes lie far above hearing (a 5.5 mm steel ring: > 100 kHz); below 8 kHz it is heard by
+    # its rigid-body click, as the coins (click_gain 0.5 -> 1.0: the 4-8 kHz share had been 7.7 dB under the real
+    # clip's).
     "nuts": MaterialModel(
         "nuts", "cylinder", (0.004, 0.0016), 0.8e-3, 7850.0, 200e9, 0.29, 0.5, 0.4,
-        mode_freqs=(11800.0, 16200.0, 21000.0), mode_t60=(0.09, 0.07, 0.05), mode_jitter=0.03, click_gain=0.5,
+        mode_freqs=(11800.0, 16200.0, 21000.0), mode_t60=(0.09, 0.07, 0.05), mode_jitter=0.03, click_gain=1.0,
     ),
     # Plastic beads, 6 mm polystyrene (1.05 g/cm^3, E = 3 GPa): light, bright, fast-damped ticks (tuned).
     "plastic": MaterialModel(
@@ -156,20 +167,23 @@ MATERIAL_MODELS: dict[str, MaterialModel] = {
         "rice", "sphere", (0.0018,), 25e-6, 1450.0, 3.5e9, 0.3, 0.45, 0.5,
         mode_freqs=(4300.0, 6100.0, 9400.0), mode_t60=(0.006, 0.005, 0.004), mode_jitter=0.1, click_gain=0.7,
     ),
-    # Sand: quartz grains 0.1-1 mm (Wentworth), median 0.3 mm, 2.65 g/cm^3: ~0.04 mg a grain; a hiss.
+    # Sand: quartz grains, medium sand (Wentworth 0.25-0.5 mm, as sold for crafts), median 0.45 mm, 2.65 g/cm^3:
+    # ~0.13 mg a grain; a hiss. Its grains overlap granulated sugar's in size (0.3 -> 0.45 mm median), so the two
+    # collide alike: the band of a grain's collisions follows its size, a little higher for stiffer quartz.
     "sand": MaterialModel(
-        "sand", "sphere", (0.00015,), _sphere_mass(0.0003, 2650.0), 2650.0, 70e9, 0.17, 0.3, 0.6,
-        mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=0.0, granular=True, grain_band=(5200.0, 1.2),
+        "sand", "sphere", (0.000225,), _sphere_mass(0.00045, 2650.0), 2650.0, 70e9, 0.17, 0.3, 0.6,
+        mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=0.0, granular=True, grain_band=(5000.0, 1.1),
     ),
     # Pebbles ~12 mm, 2-3 g each (granite 2.7 g/cm^3): few, heavy, hard clacks.
     "stone": MaterialModel(
         "stone", "sphere", (0.006,), _sphere_mass(0.012, 2700.0), 2700.0, 60e9, 0.25, 0.45, 0.6,
         mode_freqs=(5400.0, 8900.0, 13100.0), mode_t60=(0.010, 0.008, 0.006), mode_jitter=0.2, click_gain=1.0,
     ),
-    # Granulated sugar: sucrose crystals 0.5-0.8 mm, 1.59 g/cm^3, ~0.35 mg each; a hiss close to sand's.
+    # Granulated sugar: sucrose crystals 0.3-0.7 mm (EU "fine" granulated sugar), 0.5 mm cubes, 1.59 g/cm^3,
+    # ~0.2 mg each; a hiss close to sand's (0.6 -> 0.5 mm: its grains overlap medium sand's in size and mass).
     "sugar": MaterialModel(
-        "sugar", "sphere", (0.0003,), 1590.0 * 0.0006**3, 1590.0, 30e9, 0.3, 0.3, 0.6,
-        mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=0.0, granular=True, grain_band=(4600.0, 1.0),
+        "sugar", "sphere", (0.00025,), 1590.0 * 0.0005**3, 1590.0, 30e9, 0.3, 0.3, 0.6,
+        mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=0.0, granular=True, grain_band=(4600.0, 1.1),
     ),
 }
 

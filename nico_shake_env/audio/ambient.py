@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..commands import MX64_NO_LOAD_SPEED_RAD_S
-from .sources import add_event, band, click, partly_coherent, shaped_noise, slow_lfo, thud, typing
+from .sources import add_event, band, click, slow_lfo, stationary_noise, thud, typing
 
 __all__ = ["MX64_GEAR_RATIO", "ego_noise", "office_background"]
 
@@ -66,18 +66,22 @@ def ego_noise(joint_speed: np.ndarray, n_samples: int, sample_rate: int, rng: np
     amp = harmonics**-0.5
     norm = np.sqrt(np.sum((amp * weight(harmonics * f_full)) ** 2) / 2)
     # Band weights change slowly: evaluate them once per 64-sample step (1.3 ms at 48 kHz).
-    weights = amp * weight(f_motor[::64, None] * harmonics)
-    two_cos, prev, cur = 2 * np.cos(phase), np.zeros(n_samples), np.sin(phase)
-    tone = np.zeros(n_samples)
+    weights = np.repeat((amp * weight(f_motor[::64, None] * harmonics)).astype(np.float32), 64, axis=0)[:n_samples]
+    # float32 is ample for 14 steps of the recurrence (error ~ k^2 eps, -110 dB) and halves the memory traffic
+    two_cos, prev, cur = (2 * np.cos(phase)).astype(np.float32), np.zeros(n_samples, np.float32), \
+        np.sin(phase).astype(np.float32)
+    tone = np.zeros(n_samples, np.float32)
     for w in weights.T:
-        tone += np.repeat(w, 64)[:n_samples] * cur
-        prev, cur = cur, two_cos * cur - prev
-    broadband = shaped_noise(n_samples, sample_rate, rng, band(300.0, 8000.0, tilt=1.0))[:, 0]
+        tone += w * cur
+        nxt = two_cos * cur
+        nxt -= prev
+        prev, cur = cur, nxt
+    broadband = stationary_noise("ego_broadband", band(300.0, 8000.0, tilt=1.0), n_samples, sample_rate, rng)[:, 0]
     x = env * np.sqrt(0.5) * (tone / norm + broadband)
 
     hum_t = np.arange(n_samples) / sample_rate
-    hum = np.sin(2 * np.pi * 100.0 * hum_t) + 0.5 * shaped_noise(n_samples, sample_rate, rng,
-                                                                   band(50.0, 1000.0))[:, 0]
+    hum = np.sin(2 * np.pi * 100.0 * hum_t) + 0.5 * stationary_noise("ego_hum", band(50.0, 1000.0), n_samples,
+                                                                       sample_rate, rng)[:, 0]
     x += _EGO_HUM_RMS * hum / np.sqrt(0.5 + 0.25)
 
     below = s < _STOP_LOW
@@ -113,8 +117,10 @@ def office_background(n_samples: int, sample_rate: int, rng: np.random.Generator
     duration = n_samples / sample_rate
     t = np.arange(n_samples) / sample_rate
     hvac, fans = band(20.0, 3000.0, tilt=2.0), band(150.0, 6000.0, tilt=1.0)
-    steady = partly_coherent(n_samples, sample_rate, rng,
-                              lambda f: np.sqrt(hvac(f) ** 2 + 0.25 * fans(f) ** 2), coherence=0.3)
+    response = lambda f: np.sqrt(hvac(f) ** 2 + 0.25 * fans(f) ** 2)  # noqa: E731
+    coherence = 0.3  # shared power between the ears
+    steady = (np.sqrt(coherence) * stationary_noise("office_steady", response, n_samples, sample_rate, rng)
+              + np.sqrt(1 - coherence) * stationary_noise("office_steady", response, n_samples, sample_rate, rng, 2))
     blade = rng.uniform(180.0, 300.0)
     steady += 0.15 * np.sin(2 * np.pi * blade * t[:, None] + rng.uniform(0, 2 * np.pi, 2))
     steady *= level / np.sqrt(np.mean(steady**2, axis=0))

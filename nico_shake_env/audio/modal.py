@@ -109,7 +109,8 @@ def _pulse_train(times: np.ndarray, impulse: np.ndarray, width: np.ndarray, n: i
         train = np.bincount(at[sel], weights=impulse[sel] * sr, minlength=n)
         taps = max(1, round(w * sr))
         kernel = np.sin(np.pi * (np.arange(taps) + 0.5) / taps)
-        out += sps.oaconvolve(train, kernel / kernel.sum())[:n]
+        # at most 31 taps: direct convolution beats FFT overlap-add (7 ms a call at 48 kHz against under 1 ms)
+        out += np.convolve(train, kernel / kernel.sum())[:n]
     return out
 
 

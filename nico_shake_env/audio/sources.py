@@ -6,13 +6,14 @@ state gives bit-identical output. Stereo arrays are ``(n, 2)``, channel 0 = left
 
 from __future__ import annotations
 
+import zlib
 from collections.abc import Callable
 
 import numpy as np
 from scipy import fft as sfft
 
 __all__ = ["Response", "add_event", "band", "clatter", "click", "decay", "pan_gains", "partly_coherent",
-           "room_tone", "shaped_noise", "slow_lfo", "thud", "typing"]
+           "room_tone", "shaped_noise", "slow_lfo", "stationary_noise", "thud", "typing"]
 
 Response = Callable[[np.ndarray], np.ndarray]
 
@@ -36,6 +37,43 @@ def shaped_noise(n: int, sample_rate: int, rng: np.random.Generator, response: R
     spec *= response(sfft.rfftfreq(n, 1.0 / sample_rate)).astype(np.float32)[:, None]
     x = sfft.irfft(spec, n, axis=0)
     return x / np.maximum(np.sqrt(np.mean(x**2, axis=0)), 1e-12)
+
+
+# Steady noise beds (servo broadband, office air conditioning and fans) are stationary: any stretch of them is as
+# good as any other. So each is made once, as a take of _TAKE_S seconds from a fixed seed that loops seamlessly
+# (it is synthesised in the frequency domain, hence periodic), and a shake hears a stretch starting at an offset
+# drawn from its Generator: the statistics of shaped_noise at a tenth of its cost (a 1 s shake needed four
+# 48 000-point FFTs of noise and the responses on every bin, 40 ms of its 170; measured).
+_TAKE_S = 8.0
+_TAKE_SEED = 2018
+_TAKES: dict[tuple[str, int], np.ndarray] = {}
+
+
+def stationary_noise(name: str, response: Response, n: int, sample_rate: int, rng: np.random.Generator,
+                     channels: int = 1) -> np.ndarray:
+    """Unit-RMS noise with amplitude spectrum ``response(f)``: (n, channels) float32, each channel its own stretch.
+
+    ``name`` identifies the noise bed (its response is read the first time the name is used at a rate); the same
+    Generator state gives the same stretches.
+    """
+    key = (name, sample_rate)
+    take = _TAKES.get(key)
+    if take is None:
+        length = int(_TAKE_S * sample_rate)
+        seeded = np.random.default_rng([_TAKE_SEED, zlib.crc32(name.encode())])
+        take = shaped_noise(length, sample_rate, seeded, response)[:, 0]
+        take = take.astype(np.float32)
+        take.flags.writeable = False
+        _TAKES[key] = take
+    length = len(take)
+    out = np.empty((n, channels), dtype=np.float32)
+    for c in range(channels):
+        start = int(rng.integers(length))
+        if start + n <= length:
+            out[:, c] = take[start : start + n]
+        else:
+            out[:, c] = np.take(take, np.arange(start, start + n), mode="wrap")
+    return out
 
 
 def partly_coherent(n: int, sample_rate: int, rng: np.random.Generator, response: Response,

@@ -31,10 +31,14 @@ from ..version import SIM_VERSION
 
 __all__ = ["SimBackend"]
 
-PASCAL_PER_NEWTON = 0.0012  # modal force at the capsule -> signal units (tuned by ear against the NICO clip;
-# the hardest coin and stone shakes reach full scale and clip, as the ears' ADC would)
-EGO_LEVEL = 0.0015  # servo ego noise, signal RMS at full no-load speed (tuned to the real NICO clip)
-BACKGROUND_LEVEL = 0.0004  # office background RMS, about -68 dBFS
+# The microphones' gain: everything the ears hear is scaled by it alike (signal, ego noise, office), so the
+# signal-to-noise ratios stay as tuned against the real NICO clip. At the first tuning (gain 1) the hardest coin
+# and stone shakes reached full scale; MIC_GAIN leaves headroom so that at most 1 % of shakes over every capsule
+# at every movement of the env's grid clip (benchmarks/sim_speed.py --headroom), as a recordist sets the preamp.
+MIC_GAIN = 0.5
+PASCAL_PER_NEWTON = 0.0012 * MIC_GAIN  # modal force at the capsule -> signal units (tuned by ear against the NICO clip)
+EGO_LEVEL = 0.0015 * MIC_GAIN  # servo ego noise, signal RMS at full no-load speed (tuned to the real NICO clip)
+BACKGROUND_LEVEL = 0.0004 * MIC_GAIN  # office background RMS, about -68 dBFS at gain 1
 
 
 @dataclass
@@ -83,6 +87,8 @@ class SimBackend:
         self._state: _Handover | None = None
         self._renderer = None  # ((model, size), mujoco.Renderer), made on the first render
         self.timings: dict[str, float] = {}  # wall seconds per stage of the last shake (for benchmarks)
+        self.cpu_timings: dict[str, float] = {}  # CPU seconds (this process) per stage of the last shake
+        self.load_timings: dict[str, float] = {}  # "wall", "cpu" seconds of the last hand-over (scene build excluded)
 
     sim_version = SIM_VERSION
     handover = None  # every load is a new grasp
@@ -112,8 +118,10 @@ class SimBackend:
         rng = self._rng
         if capsule.id not in self._scenes:
             self._scenes[capsule.id] = build_scene(capsule)
+        wall, cpu = time.perf_counter(), time.process_time()
         shaker = Shaker(self._scenes[capsule.id])
         shaker.handover(rng)
+        self.load_timings = {"wall": time.perf_counter() - wall, "cpu": time.process_time() - cpu}
         self._state = _Handover(
             capsule=capsule,
             shaker=shaker,
@@ -129,7 +137,7 @@ class SimBackend:
         st, rng, sr = self._state, self._rng, self.sample_rate
         shaker = st.shaker
         dt = shaker.scene.model.opt.timestep
-        clock = time.perf_counter()
+        clock = (time.perf_counter(), time.process_time())
         plan = plan_shakes(command, wrist_now_rad=shaker.wrist_rad, dt=dt, rng=rng)
         log = shaker.run(plan)
         clock = self._lap("physics", clock)
@@ -193,9 +201,10 @@ class SimBackend:
             self._renderer[1].close()
             self._renderer = None
 
-    def _lap(self, stage: str, since: float) -> float:
-        now = time.perf_counter()
-        self.timings[stage] = now - since
+    def _lap(self, stage: str, since: tuple[float, float]) -> tuple[float, float]:
+        now = (time.perf_counter(), time.process_time())
+        self.timings[stage] = now[0] - since[0]
+        self.cpu_timings[stage] = now[1] - since[1]
         return now
 
     def close(self) -> None:

@@ -2,7 +2,7 @@
 
 MuJoCo's soft contact lasts milliseconds, 20-100x longer than a real grain's Hertz contact, and raw contact
 onsets chatter. So an impact is a contact *onset* between a proxy grain and the shell or another proxy, and
-only its impulse (the normal force summed over the first ``WINDOW_S``) is taken from MuJoCo. Contacts are
+only its impulse (the contact force summed over the first ``WINDOW_S``) is taken from MuJoCo. Contacts are
 critically damped in the model (no rebound), so the impulse is the effective mass times the approach speed,
 plus the weight carried meanwhile, which we subtract; an onset counts only after the pair has been apart for
 ``MIN_GAP_S`` and when its speed exceeds ``min_speed``.

@@ -34,11 +34,15 @@ MAX_FILL = 0.18  # the proxies' bounding spheres take at most this share of the 
 GRANULAR_PROXIES = 6
 MAX_PROXIES = 8
 
+# 2 ms steps, as scene.xml says (set here so that the contact time constant below follows it). 3 ms steps cost a
+# shake 1.55x fewer CPU seconds with the impacts' count and summed speed within 10 % of these, but a light herbs
+# proxy blew out of the shell at 0 degrees, 2 Hz (benchmarks/containment.py, herbs-2 seed 0): containment first.
+TIMESTEP_S = 0.002
 # Contact dynamics: MuJoCo's timeconst must be at least two steps. Contacts are critically damped: with
 # an underdamped ratio (which would give the grains their restitution) a resting pile never came to rest
 # and gained energy until grains left the shell (measured: 0.1-0.4 m/s jitter at ratio 0.3, none at 1).
 # A material's restitution enters through the impulse of its impacts in the synthesis instead.
-CONTACT_SOLREF = (0.004, 1.0)
+CONTACT_SOLREF = (2 * TIMESTEP_S, 1.0)
 
 
 @dataclass(frozen=True)
@@ -68,6 +72,7 @@ class Scene:
     shell_geoms: np.ndarray  # geom ids of the staves
     elbow_qpos: int
     wrist_qpos: int
+    pairs: np.ndarray  # (n (n-1) / 2, 2) the proxy pairs whose contact sensors follow the shell's in sensordata
 
 
 def plan_contents(capsule: Capsule, *, max_proxies: int = MAX_PROXIES, shell: ShellModel = CAPSULE_SHELL) -> Contents:
@@ -149,12 +154,36 @@ def _add_particles(spec: mujoco.MjSpec, contents: Contents) -> None:
         g.rgba = [0.8, 0.6, 0.3, 1.0]
 
 
+def _add_sensors(spec: mujoco.MjSpec, n: int) -> np.ndarray:
+    """Contact sensors MuJoCo evaluates inside its step, so a shake runs as one C rollout with no Python per step.
+
+    Sensordata per step, 4 values a contact sensor: for each proxy the number of its contacts with the shell and
+    their net force (world frame, N), then the same for every proxy pair, then the capsule's position (3).
+    Returns the pairs (i, j), i < j, in sensor order.
+    """
+    data = (1 << mujoco.mjtConDataField.mjCONDATA_FOUND.value) | (1 << mujoco.mjtConDataField.mjCONDATA_FORCE.value)
+    netforce = 3  # mjtConDataReduce: the sum over all matching contacts, in the world frame
+    contact = dict(type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=mujoco.mjtObj.mjOBJ_GEOM, intprm=[data, netforce, 1])
+    for i in range(n):
+        spec.add_sensor(name=f"shell_{i}", objname=f"grain_{i}", reftype=mujoco.mjtObj.mjOBJ_BODY, refname="capsule",
+                        **contact)
+    pairs = np.array([(i, j) for i in range(n) for j in range(i + 1, n)], dtype=np.int64).reshape(-1, 2)
+    for i, j in pairs:
+        spec.add_sensor(name=f"pair_{i}_{j}", objname=f"grain_{i}", reftype=mujoco.mjtObj.mjOBJ_GEOM,
+                        refname=f"grain_{j}", **contact)
+    spec.add_sensor(name="capsule_pos", type=mujoco.mjtSensor.mjSENS_FRAMEPOS, objtype=mujoco.mjtObj.mjOBJ_BODY,
+                    objname="capsule")
+    return pairs
+
+
 def build_scene(capsule: Capsule, *, shell: ShellModel = CAPSULE_SHELL, max_proxies: int = MAX_PROXIES) -> Scene:
     """Compile the scene for ``capsule``; its contents still have to be placed (see ``physics.shaker``)."""
     spec = mujoco.MjSpec.from_file(str(SCENE_XML))
+    spec.option.timestep = TIMESTEP_S
     _add_shell(spec.body("capsule"), shell)
     contents = plan_contents(capsule, max_proxies=max_proxies, shell=shell)
     _add_particles(spec, contents)
+    pairs = _add_sensors(spec, contents.n_proxies)
     model = spec.compile()
     grains = [model.body(f"grain_{i}") for i in range(contents.n_proxies)]
     capsule_body = model.body("capsule").id
@@ -171,4 +200,5 @@ def build_scene(capsule: Capsule, *, shell: ShellModel = CAPSULE_SHELL, max_prox
         shell_geoms=np.flatnonzero((model.geom_bodyid == capsule_body) & (model.geom_contype == 2)),
         elbow_qpos=int(model.jnt_qposadr[model.joint("l_elbow_y").id]),
         wrist_qpos=int(model.jnt_qposadr[model.joint("l_wrist_z").id]),
+        pairs=pairs,
     )

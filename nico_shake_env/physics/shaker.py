@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from mujoco import rollout
 
 from .scene import Scene
 from .trajectory import ELBOW_LOW_DEG, ServoPlan
@@ -15,6 +16,7 @@ __all__ = ["PhysicsLog", "Shaker", "interior_distance"]
 SETTLE_S = 0.5  # after a handover the contents fall to rest before the first shake
 GRASP_TILT_DEG = 6.0  # the operator's hand-over is never the same: capsule tilt in the fingers
 GRASP_OFFSET_M = 0.003
+_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS  # what rollout returns per step: time, qpos, qvel, ...
 
 
 @dataclass(frozen=True)
@@ -68,6 +70,7 @@ class Shaker:
         lut[scene.shell_geoms] = -1
         self._geom_lut = lut
         self._lin_dofs = (scene.particle_dof[:, None] + np.arange(3)).ravel()
+        self._state_size = mujoco.mj_stateSize(m, _STATE)
 
     @property
     def wrist_rad(self) -> float:
@@ -124,50 +127,41 @@ class Shaker:
         return (d.xpos[s.particle_bodies] - d.xpos[s.capsule_body]) @ rot
 
     def run(self, plan: ServoPlan) -> PhysicsLog:
-        """Track ``plan`` and log every step (the pre-roll included)."""
+        """Track ``plan`` and log every step (the pre-roll included).
+
+        The whole plan runs as one ``mujoco.rollout`` in C, bit for bit what stepping it one ``mj_step`` at a time
+        gives; what the synthesis needs is read from the state and the scene's contact sensors afterwards.
+        """
         m, d, s = self.scene.model, self.data, self.scene
         steps = len(plan.elbow)
         n = len(s.particle_bodies)
-        elbow = np.empty(steps)
-        wrist = np.empty(steps)
-        elbow_speed = np.empty(steps)
-        capsule = np.empty((steps, 3))
-        grain_vel = np.empty((steps, n, 3))
-        c_step, c_a, c_b, c_f = [], [], [], []
-        lut, lin, cap = self._geom_lut, self._lin_dofs, s.capsule_body
-        start = d.xpos[cap].copy()
-        for k in range(steps):
-            d.ctrl[0] = plan.elbow[k]
-            d.ctrl[1] = plan.wrist[k]
-            mujoco.mj_step(m, d)
-            elbow[k] = d.qpos[s.elbow_qpos]
-            wrist[k] = d.qpos[s.wrist_qpos]
-            elbow_speed[k] = d.qvel[s.elbow_qpos]
-            capsule[k] = d.xpos[cap]
-            grain_vel[k] = d.qvel[lin].reshape(n, 3)
-            ncon = d.ncon
-            if ncon:
-                geom = d.contact.geom
-                a, b = lut[geom[:, 0]], lut[geom[:, 1]]
-                keep = (a >= -1) & (b >= -1)
-                if keep.any():
-                    a, b = a[keep], b[keep]
-                    adr = d.contact.efc_address[keep]
-                    force = d.efc_force[adr]  # elliptic cones: a contact's first row is its normal force
-                    flip = a < b  # the grain first, the shell (-1) or the lower grain second
-                    a, b = np.where(flip, b, a), np.where(flip, a, b)
-                    c_step.append(np.full(len(a), k))
-                    c_a.append(a)
-                    c_b.append(b)
-                    c_f.append(force)
+        if steps == 0:
+            e = np.zeros(0)
+            none = np.zeros(0, np.int64)
+            return PhysicsLog(m.opt.timestep, e, e, e, np.zeros((0, 3)), np.zeros((0, n)), none, none, none, e)
+        start = d.xpos[s.capsule_body].copy()
+        state0 = np.empty(self._state_size)
+        mujoco.mj_getState(m, d, state0, _STATE)
+        ctrl = np.stack([plan.elbow, plan.wrist], axis=1)[None]
+        state, sensors = rollout.rollout(m, d, state0[None], ctrl, initial_warmstart=d.qacc_warmstart[None].copy())
+        state, sensors = state[0], sensors[0]
+        # rollout leaves ``d`` at the last step but its derived quantities (positions of bodies) one step behind
+        mujoco.mj_forward(m, d)
+        qpos = state[:, 1 : 1 + m.nq]
+        qvel = state[:, 1 + m.nq : 1 + m.nq + m.nv]
+        capsule = sensors[:, -3:]
         capsule_vel = np.diff(np.vstack([start, capsule]), axis=0) / m.opt.timestep
+        grain_vel = qvel[:, self._lin_dofs].reshape(steps, n, 3)
         grain_speed = np.linalg.norm(grain_vel - capsule_vel[:, None, :], axis=2)
-
-        def cat(parts, dtype):
-            return np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype)
-
+        contacts = sensors[:, :-3].reshape(steps, -1, 4)  # (steps, n + pairs, [found, force xyz])
+        force = np.linalg.norm(contacts[:, :, 1:], axis=2)
+        k, slot = np.nonzero(contacts[:, :, 0] > 0)
+        # a grain first, then the shell (-1) or the lower grain of a pair
+        a = np.where(slot < n, slot, s.pairs[np.maximum(slot - n, 0), 1])
+        b = np.where(slot < n, -1, s.pairs[np.maximum(slot - n, 0), 0])
         return PhysicsLog(
-            dt=m.opt.timestep, elbow=elbow, wrist=wrist, elbow_speed=elbow_speed, capsule_pos=capsule,
-            grain_speed=grain_speed, contact_step=cat(c_step, np.int64), contact_a=cat(c_a, np.int64),
-            contact_b=cat(c_b, np.int64), contact_force=cat(c_f, np.float64),
+            dt=m.opt.timestep, elbow=qpos[:, s.elbow_qpos].copy(), wrist=qpos[:, s.wrist_qpos].copy(),
+            elbow_speed=qvel[:, s.elbow_qpos].copy(), capsule_pos=capsule.copy(), grain_speed=grain_speed,
+            contact_step=k.astype(np.int64), contact_a=a.astype(np.int64), contact_b=b.astype(np.int64),
+            contact_force=force[k, slot],
         )

@@ -27,6 +27,10 @@ ACCEL_RAD_S2 = 300.0  # the servo's hard stop at the goal (tuned: 6 ms from 1 Hz
 JITTER_SPEED = 0.06  # relative, per stroke
 JITTER_STROKE_DEG = 1.5
 JITTER_START_S = 0.012  # servo bus and controller latency, per stroke
+# A position servo does not move for an error inside its compliance margin: the MX-64 holds its goal to within a
+# few of its 0.088-degree steps, and the simulated wrist settles to within 0.01 degree of its reference. A tilt
+# smaller than this is no tilt (it was compared with 1e-6 rad, so the pre-roll ran again on every command).
+WRIST_DEADBAND_RAD = np.radians(0.5)
 
 
 @dataclass(frozen=True)
@@ -73,7 +77,7 @@ def plan_shakes(
     """References for ``command`` starting from the ear pose (elbow low) with the wrist at ``wrist_now_rad``."""
     wrist_goal = np.radians(command.angle_deg)
     tilt = abs(wrist_goal - wrist_now_rad)
-    preroll = int(np.ceil((tilt / WRIST_SPEED_RAD_S + 0.15) / dt)) if tilt > 1e-6 else 0
+    preroll = int(np.ceil((tilt / WRIST_SPEED_RAD_S + 0.15) / dt)) if tilt > WRIST_DEADBAND_RAD else 0
     low = np.radians(ELBOW_LOW_DEG)
     elbow = [np.full(preroll, low)]
     wrist = [_ramp(wrist_now_rad, wrist_goal, WRIST_SPEED_RAD_S, preroll, dt)] if preroll else []
