@@ -1,6 +1,6 @@
 """Resident memory of one env process over a long run: does it stay under 1.5 GiB and stop growing?
 
-    python benchmarks/memory.py [--backend sim|replay] [--dataset DIR] [--steps 2000]
+    python benchmarks/memory.py [--backend sim|replay] [--dataset data/agent-train] [--steps 2000]
 
 Prints the resident set size (from /proc/self/status) every tenth of the run.
 """
@@ -29,7 +29,7 @@ def main(argv: list[str] | None = None) -> list[float]:
     parser.add_argument("--dataset", type=Path, default=None)
     parser.add_argument("--steps", type=int, default=2000)
     args = parser.parse_args(argv)
-    env = gym.make("nico_shake_env:NicoShake-v0", backend=args.backend,
+    env = gym.make("nico_shake_env:NicoShake-v1", backend=args.backend,
                    dataset=str(args.dataset) if args.dataset else None)
     rng = np.random.default_rng(0)
     env.reset(seed=0)

@@ -1,9 +1,11 @@
-"""Replay speed: shakes per second from a dataset already in memory, and recording the paper protocol.
+"""Replay speed: shakes per second the replay backend serves, and recording the paper protocol.
 
     python benchmarks/replay_speed.py [--dataset DIR] [--record-paper]
 
-Without ``--dataset`` a small paper-protocol set is recorded into a temporary folder first. Goals: at least
-5,000 replayed shakes per second; the paper protocol (1080 clips) recorded with 2 workers in at most 2 minutes.
+Without noise a replayed shake is its clips' ids, the audio read only when asked for (a listener that knows
+the clip never reads it); with noise every clip is read and mixed. Without ``--dataset`` a small
+paper-protocol set is recorded into a temporary folder first. Goals: at least 5,000 replayed shakes per
+second without noise; the paper protocol (1080 clips) recorded with 2 workers in at most 45 s.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from nico_shake_env.record import record
 
 def shakes_per_second(dataset: Path, *, noise_gain: float, n: int = 20_000) -> float:
     replay = ReplayBackend(dataset, seed=0, noise_gain=noise_gain)
-    replay.load(replay.capsule_ids[0])  # reads that capsule's clips into memory
+    replay.load(replay.capsule_ids[0])
     command = ShakeCommand(0.0, 1.0, 1)
     start = time.perf_counter()
     for _ in range(n):
@@ -43,7 +45,7 @@ def main(argv: list[str] | None = None) -> dict:
             start = time.perf_counter()
             record(Path(tmp) / "paper", protocol="paper", workers=2, progress=False)
             results["paper_record_s"] = elapsed = time.perf_counter() - start
-            print(f"paper protocol, 1080 clips, 2 workers: {elapsed:.0f} s (goal <= 120 s)")
+            print(f"paper protocol, 1080 clips, 2 workers: {elapsed:.0f} s (goal <= 45 s)")
     return results
 
 

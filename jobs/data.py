@@ -45,9 +45,10 @@ class PlannedDataset:
                 f"--handovers {self.handovers} --seed {self.seed} --workers 2")
 
 
-AGENT = PlannedDataset("agent-train", AGENT_DATA_SEED, 3, "6480 clips: 3 recorded grasps of every capsule to train on")
-BENCHMARK = PlannedDataset("benchmark", BENCHMARK_DATA_SEED, 3,
-                           "6480 clips: 3 grasps of every capsule, the units the paired bootstrap resamples")
+# Hand-over counts are what the simulator's speed lets the main job record (about 7 clips a second on 2 cores).
+AGENT = PlannedDataset("agent-train", AGENT_DATA_SEED, 2, "4320 clips: 2 recorded grasps of every capsule to train on")
+BENCHMARK = PlannedDataset("benchmark", BENCHMARK_DATA_SEED, 2,
+                           "4320 clips: 2 grasps of every capsule, the units the paired bootstrap resamples")
 DATASETS = {d.name: d for d in (AGENT, BENCHMARK)}
 
 
