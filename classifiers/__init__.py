@@ -4,7 +4,7 @@
     core = SensingCore.load_default()      # classifiers/checkpoints/default.pt
     core.reset()
     for i in range(len(recording.segments)):  # one update per shake of a backend's Recording
-        belief = core.update(recording.shake(i), recording.sample_rate)  # probs (10,), weight_g, weight_std_g
+        belief = core.update(recording.shake(i), recording.sample_rate)  # probs in core.labels order, weight_g, ...
 """
 
 from .checkpoint import CheckpointMismatchError, fingerprint, load_checkpoint, save_checkpoint

@@ -7,6 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
+from nico_shake_env.commands import ShakeCommand
+from nico_shake_env.dataset import Target
+
 from .clips import Clip
 
 __all__ = ["LoadedData", "load_clips"]
@@ -14,7 +17,8 @@ __all__ = ["LoadedData", "load_clips"]
 
 @dataclass
 class LoadedData:
-    """Clips of a dataset folder, labels indexing ``labels``; ``capsules[i]`` is clip i's capsule id."""
+    """Clips of a dataset folder, labels indexing ``labels``; ``capsules[i]`` and ``takes[i]`` are clip i's capsule
+    id and take (the manifest's ``handover``); ``target`` names what ``Clip.weight_g`` holds."""
 
     clips: list[Clip]
     labels: tuple[str, ...]
@@ -22,6 +26,8 @@ class LoadedData:
     manifest_sha256: str
     info: dict
     sample_rate: int
+    takes: list[int]
+    target: Target
 
 
 def load_clips(path: str | Path, labels: tuple[str, ...] | None = None) -> LoadedData:
@@ -45,11 +51,13 @@ def load_clips(path: str | Path, labels: tuple[str, ...] | None = None) -> Loade
         audio = ds.audio(i)
         if audio.shape[1] == 1:
             audio = np.repeat(audio, 2, axis=1)
-        clips.append(Clip(audio, labels.index(row.material), float(row.weight_g), str(row.group)))
+        known = np.isfinite(row.angle_deg) and np.isfinite(row.frequency_hz)
+        movement = ShakeCommand(row.angle_deg, row.frequency_hz).movement if known else ""
+        clips.append(Clip(audio, labels.index(row.material), float(row.weight_g), str(row.group), movement))
         capsules.append(row.capsule_id)
     sha = ds.manifest_sha256
     rates = {r.sample_rate for r in ds.rows}
     if len(rates) > 1:
         raise ValueError(f"{path}: clips at several sample rates {sorted(rates)}")
     rate = int(rates.pop()) if rates else int(ds.sample_rate or 48_000)
-    return LoadedData(clips, labels, capsules, sha, dict(ds.info), rate)
+    return LoadedData(clips, labels, capsules, sha, dict(ds.info), rate, [r.handover for r in ds.rows], ds.target)

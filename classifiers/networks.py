@@ -24,6 +24,7 @@ __all__ = [
     "StreamingNet",
     "build_network",
     "gaussian_nll",
+    "with_new_heads",
 ]
 
 CELLS = {"gru": nn.GRU, "lstm": nn.LSTM, "rnn": nn.RNN}
@@ -100,13 +101,21 @@ class PaperNet(nn.Module):
     hidden : (int, int)
         Units of the two recurrent layers.
     n_out : int
-        10 logits for material, 1 for weight (grams).
+        Logits for material (one per label, at least 2), 1 for weight.
     cell : {"gru", "lstm", "rnn"}
+    task : {"material", "weight"}
+        Classifier or regressor, said outright (a one-label classifier is an error, not a regressor).
     """
 
-    def __init__(self, n_features: int, hidden: tuple[int, int], n_out: int, cell: str = "gru") -> None:
+    def __init__(self, n_features: int, hidden: tuple[int, int], n_out: int, cell: str = "gru",
+                 task: str = "material") -> None:
         super().__init__()
-        self.config = {"n_features": n_features, "hidden": list(hidden), "n_out": n_out, "cell": cell}
+        if task not in ("material", "weight"):
+            raise ValueError(f"PaperNet task must be 'material' or 'weight', got {task!r}")
+        if (task == "weight") != (n_out == 1) or n_out < 1:
+            raise ValueError(f"a {task} PaperNet needs {'1 output' if task == 'weight' else '2 or more labels'}, "
+                             f"got n_out={n_out}")
+        self.config = {"n_features": n_features, "hidden": list(hidden), "n_out": n_out, "cell": cell, "task": task}
         self.norm = Standardizer(n_features)
         self.rnns = _two_layers(cell, n_features, hidden)
         self.head = nn.Linear(hidden[1], n_out)
@@ -114,7 +123,7 @@ class PaperNet(nn.Module):
 
     @property
     def is_regressor(self) -> bool:
-        return self.config["n_out"] == 1
+        return self.config["task"] == "weight"
 
     def forward(self, x: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
         """(B, T, F), (B,) -> logits (B, n_out), or standardised weight (B,) for a regressor."""
@@ -134,7 +143,7 @@ class PaperWeightNet(PaperNet):
     """The paper's weight network: LSTM 376 -> LSTM 69 -> dense linear (grams through ``self.scale``)."""
 
     def __init__(self, n_features: int = 27, hidden: tuple[int, int] = (376, 69), cell: str = "lstm") -> None:
-        super().__init__(n_features, hidden, 1, cell)
+        super().__init__(n_features, hidden, 1, cell, task="weight")
 
 
 def gaussian_nll(mean_z: torch.Tensor, log_std_z: torch.Tensor, target_z: torch.Tensor) -> torch.Tensor:
@@ -254,6 +263,20 @@ def build_network(kind: str, config: dict) -> nn.Module:
     if "hidden" in config:
         config["hidden"] = tuple(config["hidden"])
     return _KINDS[kind](**config)
+
+
+def with_new_heads(model: nn.Module, n_classes: int) -> nn.Module:
+    """A copy of a classifier with its trunk kept (standardiser, recurrent layers, the streaming core's
+    projection and integrator) and fresh output heads for ``n_classes`` labels: fine-tuning a net trained on
+    the simulator for another label set. The weight head is fresh too (the target may be another)."""
+    kind = network_kind(model)
+    if kind == "paper" and model.is_regressor:
+        raise ValueError("a weight regressor has no material head to replace: start from a material net")
+    config = {**model.config, ("n_out" if kind == "paper" else "n_classes"): n_classes}
+    new = build_network(kind, config)
+    kept = {k: v for k, v in model.state_dict().items() if not k.startswith(("head.", "heads."))}
+    new.load_state_dict(kept, strict=False)
+    return new
 
 
 def network_kind(model: nn.Module) -> str:

@@ -1,18 +1,28 @@
-"""The paper's experiments: ``python -m classifiers.paper --data DIR --out DIR [--splits 15] [...]``.
+"""The paper's experiments: ``python -m classifiers.paper --data DIR --out DIR [--task ...] [--split ...]``.
 
 Per split: the material network (GRU 491 -> GRU 99, 21 MFCC) and the weight network (LSTM 376 -> LSTM 69,
-27 MFCC) are trained on the training clips with batch 16 and early stopping (validation loss, patience 2) and
-tested on the held-out clips. The paper's split is 1000 training and 80 test clips of its 1080; a smaller
-dataset keeps those proportions. The early-stopping validation clips are carved out of the training side
-(as many as the test side holds), so the test clips never steer training. ``--split handover`` holds out
-whole hand-overs (one per capsule first, never a capsule's last) instead of random clips.
+27 MFCC; it regresses the dataset's target, grams unless ``dataset.json`` names another) are trained on the
+training clips with batch 16 and early stopping (validation loss, patience 2) and tested on the held-out
+clips. ``--task`` picks the nets (default both where the data has two or more materials and a target; a
+one-material dataset trains the weight net only). The test side holds the paper's share of the clips (80 of
+its 1080, about 7.4 %) at any size: 1000/80 for 1080 clips, 920/80/80 once the validation clips are carved
+out of the training side (as many as the test side holds), so the test clips never steer training.
 
-Writes to ``--out``: ``results.json`` (accuracy and weight MAE per split with 95% intervals, per class and
-per material; the confusion matrix over all splits as row shares and as test-clip counts),
-``table1_confusion.{md,csv}``, ``table2_weight.{md,csv}``, ``confusion.png``; with ``--noise-sweep`` also
-``noise_sweep.{md,csv,png}`` (test clips mixed with external noise at gain g = 0 ... 0.3 as the paper's
-Fig. 4); with ``--tpe N`` an Optuna TPE search over the paper's space, resumable from ``tpe.sqlite3``,
-written to ``tpe.json``.
+Splits (``--split``): ``random`` clips; ``handover`` whole hand-overs (one per capsule first, never a
+capsule's last); ``recording`` leave one recording (group) out, one split per group; ``take`` whole takes
+(the manifest's ``handover`` column, an import's ``take``) held out: ``--test-takes 4,5`` tests those
+(``--splits`` times, the validation recordings drawn anew), without it one split per take. The sizes used
+are printed and stored. ``--init PT`` starts the material net from a saved material net (``--save-material``
+of a run on simulated data): its recurrent layers kept, a fresh head for the dataset's labels.
+
+Writes to ``--out``: ``results.json`` (accuracy and target MAE per split with 95% intervals, per class and
+per material; the confusion matrix over all splits as row shares and as test-clip counts; for the weight
+task ``weight.unit``, ``weight.mae`` per clip and ``weight.group_mae`` per recording, its clips' predictions
+averaged, both in the target's unit, and ``weight.mae_g`` when that is grams), ``table1_confusion.{md,csv}``,
+``table2_weight.{md,csv}``, ``confusion.png``; with ``--save-material`` the first split's material net as
+``material_net.pt``; with ``--noise-sweep`` also ``noise_sweep.{md,csv,png}`` (test clips mixed with
+external noise at gain g = 0 ... 0.3 as the paper's Fig. 4); with ``--tpe N`` an Optuna TPE search over the
+paper's space, resumable from ``tpe.sqlite3``, written to ``tpe.json``.
 """
 
 from __future__ import annotations
@@ -22,38 +32,56 @@ import csv
 import json
 import math
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 import torch
+from tqdm import tqdm
 
+from nico_shake_env.dataset import GRAMS, Target, recorded_sim_version
+
+from .checkpoint import load_checkpoint, load_network, save_checkpoint
 from .clips import featurize
 from .data import LoadedData, load_clips
 from .features import FeatureSettings
+from .networks import PaperNet
 from .splits import split_by_handover
 from .train_paper import predict_paper, train_paper
 
-__all__ = ["NOISE_GAINS", "main", "make_split", "split_sizes"]
+__all__ = ["NOISE_GAINS", "SPLITS", "TASKS", "choose_tasks", "group_mae", "main", "make_split", "split_sizes"]
 
 NOISE_GAINS = tuple(round(0.05 * i, 2) for i in range(7))  # 0 ... 0.3
-PAPER_TOTAL, PAPER_TRAIN, PAPER_TEST = 1080, 1000, 80
+PAPER_TOTAL, PAPER_TEST = 1080, 80
+SPLITS = ("random", "handover", "recording", "take")
+TASKS = ("material", "weight", "both")
 
 
 def split_sizes(n: int) -> tuple[int, int]:
-    """(train, test) clips: 1000/80 from 1080 or more clips, the same proportions below."""
-    if n >= PAPER_TOTAL:
-        return PAPER_TRAIN, PAPER_TEST
+    """(train, test) clips of ``n``: the paper's proportions (1000 and 80 of its 1080) at any size, test >= 1."""
     test = max(1, round(n * PAPER_TEST / PAPER_TOTAL))
     return n - test, test
 
 
-def make_split(data: LoadedData, mode: str, rng: np.random.Generator, fold: int = 0
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def make_split(data: LoadedData, mode: str, rng: np.random.Generator, fold: int = 0,
+               test_takes: Sequence[int] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Indices (train, val, test). ``mode``: "random" clips, "handover" (whole groups, one per capsule first,
-    by :func:`~classifiers.splits.split_by_handover`), or "recording" (leave one group out: fold ``fold`` tests
-    group ``fold``, one random other group validates)."""
+    by :func:`~classifiers.splits.split_by_handover`), "recording" (leave one group out: fold ``fold`` tests
+    group ``fold``, one random other group validates), or "take" (``test_takes``, default the ``fold``-th
+    take, tested; whole recordings of the other takes validate, as many clips as :func:`split_sizes` tests)."""
     n = len(data.clips)
     groups = np.array([c.group for c in data.clips])
+    if mode == "take":
+        takes = np.asarray(data.takes)
+        names = sorted(set(data.takes))
+        chosen = list(test_takes) if test_takes is not None else [names[fold % len(names)]]
+        if unknown := sorted(set(chosen) - set(names)):
+            raise ValueError(f"test takes {unknown} are not in the data, whose takes are {names}")
+        rest, test = np.flatnonzero(~np.isin(takes, chosen)), np.flatnonzero(np.isin(takes, chosen))
+        if not len(rest):
+            raise ValueError(f"test takes {chosen} leave no take to train on (the data's takes are {names})")
+        train, val = split_by_handover(groups[rest], np.asarray(data.capsules)[rest], rng, split_sizes(n)[1])
+        return rest[train], rest[val], test
     if mode == "recording":
         names = sorted(set(groups))
         test_group = names[fold % len(names)]
@@ -67,7 +95,7 @@ def make_split(data: LoadedData, mode: str, rng: np.random.Generator, fold: int 
         test, rest = perm[:n_test], perm[n_test: n_test + n_train]
         return rest[n_test:], rest[:n_test], test
     if mode != "handover":
-        raise ValueError(f"split must be 'random', 'handover' or 'recording', got {mode!r}")
+        raise ValueError(f"split must be one of {SPLITS}, got {mode!r}")
     capsules = np.asarray(data.capsules)
     rest, test = split_by_handover(groups, capsules, rng, n_test)
     train, val = split_by_handover(groups[rest], capsules[rest], rng, n_test)
@@ -150,7 +178,7 @@ def _plot_confusion(path: Path, conf: np.ndarray, labels: tuple[str, ...], accur
     plt.close(fig)
 
 
-def _plot_noise(path: Path, gains, acc, mae) -> None:
+def _plot_noise(path: Path, gains, acc, mae, target: Target) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -162,8 +190,8 @@ def _plot_noise(path: Path, gains, acc, mae) -> None:
     ax.set_ylabel("accuracy", color="tab:blue")
     ax.set_ylim(0, 1.02)
     ax2 = ax.twinx()
-    ax2.plot(gains, mae, "s--", color="tab:red", label="weight MAE")
-    ax2.set_ylabel("weight MAE (g)", color="tab:red")
+    ax2.plot(gains, mae, "s--", color="tab:red", label=f"{target.name} MAE")
+    ax2.set_ylabel(f"{target.name} MAE ({target.unit})", color="tab:red")
     ax.set_title("noise robustness (as the paper's Fig. 4)")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -213,130 +241,218 @@ def _run_tpe(args, data: LoadedData, out: Path, log) -> dict:
     return best
 
 
+def choose_tasks(task: str | None, data: LoadedData) -> tuple[str, ...]:
+    """The nets to train: ``task`` ("material", "weight" or "both"), by default every one the data supports
+    (material: two or more materials present; weight: a known target). Raises ``ValueError`` naming what is
+    missing."""
+    materials = sorted({data.labels[c.material] for c in data.clips})
+    has = {"material": len(materials) >= 2, "weight": any(np.isfinite(c.weight_g) for c in data.clips)}
+    wanted = ("material", "weight") if task in (None, "both") else (task,)
+    if task is None:
+        wanted = tuple(t for t in wanted if has[t]) or wanted
+    if not has["material"] and "material" in wanted:
+        raise ValueError(f"one material ({materials}): nothing to classify; use --task weight")
+    if not has["weight"] and "weight" in wanted:
+        raise ValueError(f"no clip has a known {data.target.name}: nothing to regress; use --task material")
+    return wanted
+
+
+def group_mae(pred: np.ndarray, truth: np.ndarray, groups: Sequence[str]) -> float:
+    """Mean absolute error per group (recording): each group's clips' predictions averaged, against its mean
+    target; pred, truth (N,), groups (N,)."""
+    groups = np.asarray(groups)
+    return float(np.mean([abs(pred[groups == g].mean() - truth[groups == g].mean()) for g in np.unique(groups)]))
+
+
+def _load_init(path: Path, data: LoadedData) -> tuple[PaperNet, FeatureSettings]:
+    """A saved material net and its features, for ``--init``."""
+    payload = load_checkpoint(path)
+    model = load_network(payload)
+    if not isinstance(model, PaperNet) or model.is_regressor:
+        raise SystemExit(f"{path} holds no paper material net (a {payload['kind']!r} network); make one with "
+                         "`python -m classifiers.paper --save-material` on simulated data")
+    if payload["features"].sample_rate != data.sample_rate:
+        raise SystemExit(f"{path} hears {payload['features'].sample_rate} Hz, the data are at {data.sample_rate} Hz")
+    return model, payload["features"]
+
+
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(prog="python -m classifiers.paper", description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, required=True, help="dataset folder (nico_shake_env.dataset)")
     ap.add_argument("--out", type=Path, required=True)
-    ap.add_argument("--splits", type=int, default=15)
-    ap.add_argument("--split", choices=("random", "handover", "recording"), default="random",
-                    help="recording: leave one recording (group) out, one split per group, --splits ignored")
+    ap.add_argument("--task", choices=TASKS, default=None,
+                    help="the nets to train (default: both where the data has both, else the one it has)")
+    ap.add_argument("--splits", type=int, default=15, help="(default %(default)s)")
+    ap.add_argument("--split", choices=SPLITS, default="random",
+                    help="recording: leave one recording (group) out, one split per group, --splits ignored; "
+                         "take: whole takes held out (default %(default)s)")
+    ap.add_argument("--test-takes", default=None, metavar="LIST",
+                    help="with --split take: the takes to test, e.g. 4,5 (default: one split per take)")
+    ap.add_argument("--init", type=Path, default=None, help="a material net (--save-material) to start from")
+    ap.add_argument("--save-material", action="store_true", help="write the first split's material net")
     ap.add_argument("--noise-sweep", action="store_true")
     ap.add_argument("--tpe", type=int, default=0, metavar="N", help="TPE trials (resumable; 0: no search)")
     ap.add_argument("--tpe-task", choices=("material", "weight"), default="material")
-    ap.add_argument("--max-epochs", type=int, default=50)
+    ap.add_argument("--max-epochs", type=int, default=50, help="(default %(default)s)")
     ap.add_argument("--level", action="store_true", help="append the pre-normalisation level channel")
     ap.add_argument("--channels", choices=("mix", "both"), default="mix")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
+    if args.test_takes is not None and args.split != "take":
+        ap.error("--test-takes is for --split take")
     torch.set_num_threads(args.threads)
-    log = (lambda s: None) if args.quiet else (lambda s: print(s, flush=True))
+    log = (lambda s: None) if args.quiet else (lambda s: tqdm.write(s))
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     data = load_clips(args.data)
-    labels, clips = data.labels, data.clips
+    labels, clips, target = data.labels, data.clips, data.target
+    try:
+        tasks = choose_tasks(args.task, data)
+        test_takes = None if args.test_takes is None else [int(t) for t in args.test_takes.split(",")]
+    except ValueError as e:
+        raise SystemExit(f"{args.data}: {e}") from None
     n_cls = len(labels)
-    fs_mat = FeatureSettings(sample_rate=data.sample_rate, n_mfcc=21, level=args.level, channels=args.channels)
-    fs_wgt = fs_mat.replace(n_mfcc=27)
-    log(f"{len(clips)} clips, {n_cls} materials; features ...")
-    f_mat, f_wgt = featurize(clips, fs_mat), featurize(clips, fs_wgt)
+    init, fs_init = _load_init(args.init, data) if args.init else (None, None)
+    fs_mat = fs_init or FeatureSettings(sample_rate=data.sample_rate, n_mfcc=21, level=args.level,
+                                        channels=args.channels)
+    fs_wgt = FeatureSettings(sample_rate=data.sample_rate, n_mfcc=27, level=args.level, channels=args.channels)
+    log(f"{len(clips)} clips, {n_cls} materials, tasks {', '.join(tasks)}; features ...")
+    f_mat = featurize(clips, fs_mat) if "material" in tasks else None
+    f_wgt = featurize(clips, fs_wgt) if "weight" in tasks else None
     mat_y = np.array([c.material for c in clips])
     w_y = np.array([c.weight_g for c in clips], dtype=float)
+    groups = np.array([c.group for c in clips])
     tpe = _run_tpe(args, data, out, log) if args.tpe else None
 
     rng = np.random.default_rng(args.seed)
     conf_counts = np.zeros((n_cls, n_cls))
-    acc, mae, base, seconds = [], [], [], []
+    acc, mae, gmae, base, seconds, sizes = [], [], [], [], [], []
     per_class: dict[str, list[float]] = {m: [] for m in labels}
     per_mat_mae: dict[str, list[float]] = {m: [] for m in labels}
-    noise = {g: {"accuracy": [], "mae_g": []} for g in NOISE_GAINS}
-    sizes = None
+    noise = {g: {"accuracy": [], "mae": []} for g in NOISE_GAINS}
     if args.split == "recording":
-        args.splits = len({c.group for c in clips})
-    for s in range(args.splits):
+        args.splits = len(set(groups))
+    elif args.split == "take" and test_takes is None:
+        args.splits = len(set(data.takes))
+    bar = tqdm(range(args.splits), desc="splits", unit="split", disable=args.quiet)
+    for s in bar:
         t0 = time.perf_counter()
-        tr, va, te = make_split(data, args.split, rng, fold=s)
-        sizes = {"train": len(tr), "val": len(va), "test": len(te)}
+        try:
+            tr, va, te = make_split(data, args.split, rng, fold=s, test_takes=test_takes)
+        except ValueError as e:
+            raise SystemExit(f"{args.data}: {e}") from None
+        sizes.append({"train": len(tr), "val": len(va), "test": len(te)})
+        if s == 0:
+            log(f"split sizes: {len(tr)} train, {len(va)} validation, {len(te)} test clips")
         if len(va) == 0:
             log(f"split {s}: no hand-over left for validation; early stopping watches the training clips")
             va = tr
-        mat_model, _ = train_paper([f_mat[i] for i in tr], mat_y[tr], [f_mat[i] for i in va], mat_y[va],
-                                   task="material", n_classes=n_cls, max_epochs=args.max_epochs, seed=args.seed + s)
+        mat_model = w_model = None
+        if "material" in tasks:
+            mat_model, _ = train_paper([f_mat[i] for i in tr], mat_y[tr], [f_mat[i] for i in va], mat_y[va],
+                                       task="material", n_classes=n_cls, init=init, max_epochs=args.max_epochs,
+                                       seed=args.seed + s, log=bar.set_postfix_str)
+            if s == 0 and args.save_material:
+                save_checkpoint(out / "material_net.pt", mat_model, fs_mat, labels, data_sha256=data.manifest_sha256,
+                                sim=recorded_sim_version(data.info), metrics={"split_sizes": sizes[0]})
         wtr, wva, wte = (np.array([i for i in ix if np.isfinite(w_y[i])], dtype=int) for ix in (tr, va, te))
-        w_model = None
-        if len(wtr) and len(wva):
+        if "weight" in tasks and len(wtr) and len(wva):
             w_model, _ = train_paper([f_wgt[i] for i in wtr], w_y[wtr], [f_wgt[i] for i in wva], w_y[wva],
-                                     task="weight", max_epochs=args.max_epochs, seed=args.seed + s)
+                                     task="weight", max_epochs=args.max_epochs, seed=args.seed + s,
+                                     log=bar.set_postfix_str)
         seconds.append(time.perf_counter() - t0)
         for g in NOISE_GAINS if args.noise_sweep else (0.0,):
             test_clips = _mixed(clips, te, g, seed=args.seed * 1000 + s)
-            pm = predict_paper(mat_model, featurize(test_clips, fs_mat) if g else [f_mat[i] for i in te])
-            pred = pm.argmax(1)
-            a = float((pred == mat_y[te]).mean())
-            m = float("nan")
+            a = m = float("nan")
+            if mat_model is not None:
+                pred = predict_paper(mat_model, featurize(test_clips, fs_mat) if g else [f_mat[i] for i in te]
+                                     ).argmax(1)
+                a = float((pred == mat_y[te]).mean())
             if w_model is not None and len(wte):
-                sel = np.isfinite(w_y[te])
-                test_w = [c for c, k in zip(test_clips, sel, strict=True) if k]
+                test_w = [c for c, k in zip(test_clips, np.isfinite(w_y[te]), strict=True) if k]
                 pw = predict_paper(w_model, featurize(test_w, fs_wgt) if g else [f_wgt[i] for i in wte])
                 m = float(np.abs(pw - w_y[wte]).mean())
             noise[g]["accuracy"].append(a)
-            noise[g]["mae_g"].append(m)
+            noise[g]["mae"].append(m)
             if g == 0.0:
                 acc.append(a)
                 mae.append(m)
-                np.add.at(conf_counts, (mat_y[te], pred), 1)
-                for k, name in enumerate(labels):
-                    sel = mat_y[te] == k
-                    per_class[name].append(float((pred[sel] == k).mean()) if sel.any() else float("nan"))
+                if mat_model is not None:
+                    np.add.at(conf_counts, (mat_y[te], pred), 1)
+                    for k, name in enumerate(labels):
+                        sel = mat_y[te] == k
+                        per_class[name].append(float((pred[sel] == k).mean()) if sel.any() else float("nan"))
                 if w_model is not None and len(wte):
+                    gmae.append(group_mae(pw, w_y[wte], groups[wte]))
                     base.append(float(np.abs(w_y[wte] - w_y[wtr].mean()).mean()))
                     for k, name in enumerate(labels):
                         sel = mat_y[wte] == k
                         per_mat_mae[name].append(float(np.abs(pw[sel] - w_y[wte][sel]).mean()) if sel.any()
                                                  else float("nan"))
-        log(f"split {s + 1}/{args.splits}: accuracy {acc[-1]:.3f}, weight MAE {mae[-1]:.2f} g "
-            f"({seconds[-1]:.0f} s)")
+        figures = [f"accuracy {acc[-1]:.3f}"] if mat_model is not None else []
+        figures += [f"{target.name} MAE {mae[-1]:.3g} {target.unit}"] if w_model is not None else []
+        log(f"split {s + 1}/{args.splits}: {', '.join(figures)} ({seconds[-1]:.0f} s)")
+    bar.close()
 
-    conf = conf_counts / np.maximum(conf_counts.sum(1, keepdims=True), 1)
     present = [k for k in range(n_cls) if (mat_y == k).any()]  # tables and plot show the materials in the data
     results = {
         "data": str(args.data), "manifest_sha256": data.manifest_sha256, "clips": len(clips), "split": args.split,
-        "splits": args.splits, "split_sizes": sizes, "labels": list(labels), "max_epochs": args.max_epochs,
+        "splits": args.splits, "test_takes": test_takes, "tasks": list(tasks), "split_sizes": sizes[0],
+        "split_sizes_per_split": sizes, "labels": list(labels), "target": target.to_dict(),
+        "max_epochs": args.max_epochs, "init": None if args.init is None else str(args.init),
         "features": {"material": fs_mat.to_dict(), "weight": fs_wgt.to_dict()},
-        "material": {"accuracy": _summary(acc)["mean"], "accuracy_ci95": _ci95(acc), "accuracy_per_split": acc,
-                     "per_class_accuracy": {m: _summary(v)["mean"] for m, v in per_class.items()},
-                     "confusion": conf.tolist(), "confusion_counts": conf_counts.astype(int).tolist()},
-        "weight": {"mae_g": _summary(mae)["mean"], "mae_g_ci95": _ci95(mae), "mae_g_per_split": mae,
-                   "baseline_mae_g": _summary(base)["mean"], "baseline_mae_g_ci95": _ci95(base),
-                   "per_material_mae_g": {m: _summary(v)["mean"] for m, v in per_mat_mae.items()}},
-        "seconds_per_split": _summary(seconds),
-        "tpe": tpe,
+        "seconds_per_split": _summary(seconds), "tpe": tpe, "material": None, "weight": None,
     }
+    if "material" in tasks:
+        conf = conf_counts / np.maximum(conf_counts.sum(1, keepdims=True), 1)
+        results["material"] = {
+            "accuracy": _summary(acc)["mean"], "accuracy_ci95": _ci95(acc), "accuracy_per_split": acc,
+            "per_class_accuracy": {m: _summary(v)["mean"] for m, v in per_class.items()},
+            "confusion": conf.tolist(), "confusion_counts": conf_counts.astype(int).tolist()}
+        _write_table(out / "table1_confusion", ["true \\ predicted", *[labels[j] for j in present]],
+                     [[labels[i], *[float(conf[i, j]) for j in present]] for i in present],
+                     f"Table I: material confusion, rows true (accuracy {results['material']['accuracy']:.3f})")
+        _plot_confusion(out / "confusion.png", conf[np.ix_(present, present)], tuple(labels[k] for k in present),
+                        results["material"]["accuracy"])
+    if "weight" in tasks:
+        weight = {"unit": target.unit, "name": target.name, "mae": _summary(mae)["mean"], "mae_ci95": _ci95(mae),
+                  "mae_per_split": mae, "group_mae": _summary(gmae)["mean"], "group_mae_ci95": _ci95(gmae),
+                  "group_mae_per_split": gmae, "baseline_mae": _summary(base)["mean"],
+                  "baseline_mae_ci95": _ci95(base),
+                  "per_material_mae": {m: _summary(v)["mean"] for m, v in per_mat_mae.items()}}
+        if target.unit == GRAMS.unit:
+            weight |= {"mae_g": weight["mae"], "mae_g_ci95": weight["mae_ci95"], "mae_g_per_split": mae,
+                       "baseline_mae_g": weight["baseline_mae"], "baseline_mae_g_ci95": weight["baseline_mae_ci95"],
+                       "per_material_mae_g": weight["per_material_mae"]}
+        results["weight"] = weight
+        values = {m: sorted({c.weight_g for c in clips if labels[c.material] == m and np.isfinite(c.weight_g)})
+                  for m in labels}
+        unit = target.unit
+        _write_table(out / "table2_weight", ["material", f"{target.name}_{unit}", f"mae_{unit}"],
+                     [[m, " / ".join(f"{w:g}" for w in values[m]), weight["per_material_mae"][m]]
+                      for m in (labels[k] for k in present)]
+                     + [["all", "", weight["mae"]], ["all, per recording", "", weight["group_mae"]],
+                        ["guess the mean", "", weight["baseline_mae"]]],
+                     f"Table II: {target.name} regression, mean absolute error per material ({unit})")
     if args.noise_sweep:
-        results["noise_sweep"] = {str(g): {"accuracy": _summary(v["accuracy"]), "mae_g": _summary(v["mae_g"])}
+        results["noise_sweep"] = {str(g): {"accuracy": _summary(v["accuracy"]), "mae": _summary(v["mae"])}
                                   for g, v in noise.items()}
-        rows = [[g, results["noise_sweep"][str(g)]["accuracy"]["mean"], results["noise_sweep"][str(g)]["mae_g"]["mean"]]
+        rows = [[g, results["noise_sweep"][str(g)]["accuracy"]["mean"], results["noise_sweep"][str(g)]["mae"]["mean"]]
                 for g in NOISE_GAINS]
-        _write_table(out / "noise_sweep", ["noise_gain", "accuracy", "weight_mae_g"], rows,
-                     "Accuracy and weight MAE against the external noise gain g")
-        _plot_noise(out / "noise_sweep.png", [r[0] for r in rows], [r[1] for r in rows],
-                    [np.nan if r[2] is None else r[2] for r in rows])
-    _write_table(out / "table1_confusion", ["true \\ predicted", *[labels[j] for j in present]],
-                 [[labels[i], *[float(conf[i, j]) for j in present]] for i in present],
-                 f"Table I: material confusion, rows true (accuracy {results['material']['accuracy']:.3f})")
-    weights = {m: sorted({c.weight_g for c in clips if labels[c.material] == m and np.isfinite(c.weight_g)})
-               for m in labels}
-    _write_table(out / "table2_weight", ["material", "weights_g", "mae_g"],
-                 [[m, " / ".join(f"{w:.1f}" for w in weights[m]), results["weight"]["per_material_mae_g"][m]]
-                  for m in (labels[k] for k in present)] + [["all", "", results["weight"]["mae_g"]],
-                                      ["guess the mean", "", results["weight"]["baseline_mae_g"]]],
-                 "Table II: weight regression, mean absolute error per material (grams)")
-    _plot_confusion(out / "confusion.png", conf[np.ix_(present, present)], tuple(labels[k] for k in present),
-                    results["material"]["accuracy"])
+        _write_table(out / "noise_sweep", ["noise_gain", "accuracy", f"{target.name}_mae_{target.unit}"], rows,
+                     f"Accuracy and {target.name} MAE against the external noise gain g")
+        _plot_noise(out / "noise_sweep.png", [r[0] for r in rows],
+                    [np.nan if r[1] is None else r[1] for r in rows],
+                    [np.nan if r[2] is None else r[2] for r in rows], target)
     (out / "results.json").write_text(json.dumps(_finite(results), indent=2, allow_nan=False) + "\n")
-    log(f"accuracy {results['material']['accuracy']:.3f}, weight MAE {results['weight']['mae_g']}, "
-        f"baseline {results['weight']['baseline_mae_g']}; written to {out}")
+    summary = [f"accuracy {results['material']['accuracy']:.3f}"] if results["material"] else []
+    if results["weight"]:
+        summary.append(f"{target.name} MAE {results['weight']['mae']:.3g} {target.unit} per clip, "
+                       f"{results['weight']['group_mae']:.3g} per recording (guess the mean: "
+                       f"{results['weight']['baseline_mae']:.3g})")
+    log(f"{'; '.join(summary)}; written to {out}")
     return results
 
 

@@ -1,44 +1,105 @@
-"""How well a sensing core hears a dataset it never heard: ``python -m classifiers.report --data DIR``.
+"""How well a sensing core hears a dataset it never heard: ``python -m classifiers.report --data DIR [--out DIR]``.
 
-Accuracy, expected calibration error, weight MAE and NLL after 1, 2, 4 and 8 shakes of one hand-over (8
-random orders per hand-over), for the shipped core or ``--checkpoint PT``. Use it on recordings of another
-seed (``data/benchmark``) or of the robot; the core's own training set is refused.
+For the shipped core or ``--checkpoint PT`` (its own label set: the dataset's materials must be among them):
+accuracy, expected calibration error, target MAE and NLL after 1, 2, 4 and 8 shakes of one hand-over (8
+random orders per hand-over, movements mixed), and the table of accuracy per movement and shake count,
+where n shakes are n clips of ONE movement from ONE hand-over, as a fixed policy hears them. With ``--out``
+both go to ``report.json``: ``{"by_shakes": {"1": {...}, ...}, "by_movement": {"45deg-1.5Hz": {"1": accuracy,
+..., "8": ...}, ...}, "accumulation", "labels", "target", "data", "checkpoint"}``, where ``accumulation`` says
+whether accuracy ever falls by more than 0.02 from one shake count to the next, or ends below its start.
+Use it on recordings of another seed (``data/benchmark``) or of the robot; the core's own training set is
+refused.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
-from nico_shake_env.capsules import MATERIALS
-
+from .clips import featurize
 from .data import load_clips
-from .sensing import SensingCore
-from .train_streaming import evaluate_streaming
+from .sensing import DEFAULT_CHECKPOINT, SensingCore
+from .train_streaming import accuracy_by_movement, evaluate_streaming
 
-__all__ = ["main"]
+__all__ = ["MAX_DROP", "accumulation", "main", "movement_table"]
+
+MAX_DROP = 0.02  # evidence accumulates: accuracy may fall at most this much from one shake count to the next
+
+
+def accumulation(by_movement: dict, max_drop: float = MAX_DROP) -> dict:
+    """Does hearing more shakes of one movement ever hurt? From ``{movement: {str(k): accuracy}}``.
+
+    Returns
+    -------
+    dict: ``max_drop`` (the largest fall from k - 1 to k shakes, 0 if none) and ``where`` (``"<movement> k-1->k"``),
+    ``ends_below_start`` (movements whose last count is below their first), and ``holds``: no fall above
+    ``max_drop`` and no movement ending below its start.
+    """
+    worst, where, below = 0.0, None, []
+    for movement, row in by_movement.items():
+        ks = sorted(int(k) for k in row)
+        for a, b in zip(ks, ks[1:], strict=False):
+            if row[str(a)] - row[str(b)] > worst:
+                worst, where = row[str(a)] - row[str(b)], f"{movement} {a}->{b}"
+        if ks and row[str(ks[-1])] < row[str(ks[0])]:
+            below.append(movement)
+    return {"max_drop": worst, "where": where, "ends_below_start": below,
+            "holds": worst <= max_drop + 1e-12 and not below}
+
+
+def movement_table(by_movement: dict) -> str:
+    """``{movement: {str(k): accuracy}}`` as a markdown table, a row per movement, a column per shake count."""
+    ks = sorted({int(k) for row in by_movement.values() for k in row})
+    lines = ["| movement | " + " | ".join(str(k) for k in ks) + " |", "|---|" + "---|" * len(ks)]
+    for movement, row in by_movement.items():
+        cells = [f"{row[str(k)]:.3f}" if str(k) in row else "" for k in ks]
+        lines.append(f"| {movement or '(unknown)'} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(prog="python -m classifiers.report", description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, required=True)
     ap.add_argument("--checkpoint", type=Path, default=None, help="default: the shipped core")
-    ap.add_argument("--shakes", default="1,2,4,8", help="comma-separated numbers of shakes")
+    ap.add_argument("--shakes", default="1,2,4,8", help="comma-separated numbers of shakes (default %(default)s)")
+    ap.add_argument("--max-shakes", type=int, default=8,
+                    help="the per-movement table's longest run (default %(default)s)")
+    ap.add_argument("--out", type=Path, default=None, help="folder to write report.json into")
     args = ap.parse_args(argv)
     core = SensingCore.load(args.checkpoint) if args.checkpoint else SensingCore.load_default()
-    data = load_clips(args.data, labels=MATERIALS)
+    try:
+        data = load_clips(args.data, labels=core.labels)
+    except ValueError as e:
+        raise SystemExit(f"{e} (the core's labels)") from None
     if core.fingerprint.get("data_sha256") == data.manifest_sha256:
         raise SystemExit(f"{args.data} is the dataset the core was trained on: report on clips it never heard")
     if data.sample_rate != core.features.sample_rate:
         raise SystemExit(f"{args.data} is at {data.sample_rate} Hz, the core hears {core.features.sample_rate} Hz")
     ks = tuple(int(k) for k in args.shakes.split(","))
-    report = evaluate_streaming(core.model, data.clips, core.features, ks=ks)
-    print("| shakes | accuracy | ECE | weight MAE (g) | weight NLL | sequences |\n|---|---|---|---|---|---|")
+    feats = featurize(data.clips, core.features)
+    by_shakes = evaluate_streaming(core.model, data.clips, core.features, ks=ks, feats=feats)
+    by_movement = accuracy_by_movement(core.model, data.clips, core.features, max_shakes=args.max_shakes,
+                                       feats=feats)
+    unit = data.target.unit
+    print(f"| shakes | accuracy | ECE | {data.target.name} MAE ({unit}) | {data.target.name} NLL | sequences |\n"
+          "|---|---|---|---|---|---|")
     for k in ks:
-        r = report[str(k)]
+        r = by_shakes[str(k)]
         if r["n"]:
             print(f"| {k} | {r['accuracy']:.3f} | {r['ece']:.3f} | {r['weight_mae_g']:.2f} | "
                   f"{r['weight_nll']:.2f} | {r['n']} |")
+    print("\naccuracy after n shakes of one movement from one hand-over:\n" + movement_table(by_movement))
+    grows = accumulation(by_movement)
+    print(f"largest fall from one shake count to the next: {grows['max_drop']:.3f} ({grows['where']}); "
+          f"ending below the start: {grows['ends_below_start'] or 'none'}")
+    report = {"data": str(args.data), "checkpoint": str(args.checkpoint or DEFAULT_CHECKPOINT),
+              "labels": list(core.labels), "target": data.target.to_dict(), "by_shakes": by_shakes,
+              "by_movement": by_movement, "accumulation": grows}
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+        print(f"written to {args.out / 'report.json'}")
     return report
 
 

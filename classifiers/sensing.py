@@ -31,8 +31,8 @@ class Belief:
 
     Attributes
     ----------
-    probs : np.ndarray [shape=(10,), dtype=float32]
-        Material probabilities in ``MATERIALS`` order, summing to 1.
+    probs : np.ndarray [shape=(C,), dtype=float32]
+        Material probabilities in the core's ``labels`` order (``MATERIALS`` for the shipped core), summing to 1.
     weight_g, weight_std_g : float
         Gaussian belief over the fill weight in grams.
     shakes : int
@@ -67,15 +67,18 @@ class SensingCore:
     model : StreamingNet
     features : FeatureSettings
     labels : tuple of str
-        Must be ``MATERIALS`` (the belief's order).
+        The material labels, in the belief's order, one per output of ``model`` (``MATERIALS`` for the
+        shipped core; any dataset's own list for a core trained on it). A user that needs the ten materials
+        (the env) checks ``labels``.
     fingerprint : dict, optional
         What it was trained on (``data_sha256``, ``sim_version``): carried from the checkpoint, kept by ``save``.
     """
 
     def __init__(self, model: StreamingNet, features: FeatureSettings, labels: tuple[str, ...] = MATERIALS,
                  fingerprint: dict | None = None) -> None:
-        if tuple(labels) != MATERIALS:
-            raise ValueError(f"SensingCore labels must be MATERIALS {MATERIALS}, got {tuple(labels)}")
+        if len(labels) != model.config["n_classes"]:
+            raise ValueError(f"model has {model.config['n_classes']} material outputs, labels {tuple(labels)} are "
+                             f"{len(labels)}")
         if model.config["n_features"] != features.n_features:
             raise ValueError(f"model expects {model.config['n_features']} features, settings give "
                              f"{features.n_features}")
@@ -89,11 +92,11 @@ class SensingCore:
     # ---- persistence -------------------------------------------------------------------------------------
     @classmethod
     def load(cls, path: str | Path, features: FeatureSettings | None = None) -> SensingCore:
-        """From a checkpoint made by :meth:`save` or :mod:`classifiers.train_default`."""
+        """From a checkpoint made by :meth:`save` or :mod:`classifiers.train_default`, with its own labels."""
         if not Path(path).is_file():
             raise FileNotFoundError(f"no sensing checkpoint at {path}; make one with `{TRAIN_DEFAULT_COMMAND}` "
                                     "(DIR: a dataset folder from the recordings pipeline)")
-        payload = load_checkpoint(path, features=features, labels=MATERIALS)
+        payload = load_checkpoint(path, features=features)
         model = load_network(payload)
         if not isinstance(model, StreamingNet):
             raise ValueError(f"{path} holds a {payload['kind']!r} network, not a streaming one")

@@ -12,7 +12,7 @@ from torch.nn.utils.rnn import pad_sequence
 from nico_shake_env.capsules import MATERIALS
 
 from .early_stopping import fit_with_early_stopping
-from .networks import PaperNet
+from .networks import PaperNet, with_new_heads
 
 __all__ = ["predict_paper", "train_paper"]
 
@@ -39,6 +39,7 @@ def train_paper(
     hidden: tuple[int, int] | None = None,
     cell: str | None = None,
     n_classes: int = len(MATERIALS),
+    init: PaperNet | None = None,
     batch_size: int = 16,
     lr: float = 1e-3,
     max_epochs: int = 50,
@@ -48,19 +49,31 @@ def train_paper(
 ) -> tuple[PaperNet, list[dict]]:
     """Train one of the paper's networks on single clips (features precomputed, list of (T, F) tensors).
 
-    ``task="material"``: ``train_y`` are class indices, default GRU 491 -> GRU 99; ``"weight"``: grams, default
-    LSTM 376 -> LSTM 69, MSE on the standardised weight. Batch 16, Adam, early stopping when the validation
-    loss has not improved for ``patience`` epochs; returns the best network (eval mode) and the curve.
+    ``task="material"``: ``train_y`` are class indices (``n_classes`` of them, at least 2), default GRU 491 ->
+    GRU 99; ``"weight"``: the regression target (grams or the dataset's unit), default LSTM 376 -> LSTM 69, MSE
+    on the standardised target. ``init`` (material only): start from that material net, its recurrent layers
+    kept and a fresh head for ``n_classes`` (``hidden`` and ``cell`` are its own), the input standardiser
+    refitted. Batch 16, Adam, early stopping when the validation loss has not improved for ``patience``
+    epochs; returns the best network (eval mode) and the curve.
     """
     if task not in ("material", "weight"):
         raise ValueError(f"task must be 'material' or 'weight', got {task!r}")
     regress = task == "weight"
+    if not regress and n_classes < 2:
+        raise ValueError(f"the material task needs 2 or more materials, got {n_classes}: train the weight task only")
+    if init is not None and regress:
+        raise ValueError("init is for the material task")
     hidden = hidden or ((376, 69) if regress else (491, 99))
     cell = cell or ("lstm" if regress else "gru")
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     n_features = train_feats[0].shape[1]
-    model = PaperNet(n_features, tuple(hidden), 1 if regress else n_classes, cell)
+    if init is None:
+        model = PaperNet(n_features, tuple(hidden), 1 if regress else n_classes, cell, task=task)
+    elif init.config["n_features"] != n_features:
+        raise ValueError(f"init net expects {init.config['n_features']} features, the clips have {n_features}")
+    else:
+        model = with_new_heads(init, n_classes)
     model.norm.fit(torch.cat(train_feats))
     dtype = torch.float32 if regress else torch.long
     ytr, yva = torch.tensor(np.asarray(train_y), dtype=dtype), torch.tensor(np.asarray(val_y), dtype=dtype)
@@ -82,7 +95,7 @@ def train_paper(
 
 @torch.no_grad()
 def predict_paper(model: PaperNet, feats: list[torch.Tensor], batch_size: int = 128) -> np.ndarray:
-    """Class probabilities (N, C) for a classifier, grams (N,) for a regressor."""
+    """Class probabilities (N, C) for a classifier, the target (N,) in its unit for a regressor."""
     model.eval()
     outs = []
     for i in range(0, len(feats), batch_size):

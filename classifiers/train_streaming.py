@@ -16,9 +16,12 @@ from nico_shake_env.capsules import MATERIALS
 from .clips import Clip, as_clips, featurize
 from .early_stopping import fit_with_early_stopping
 from .features import FeatureSettings
-from .networks import StreamingNet, gaussian_nll
+from .networks import StreamingNet, gaussian_nll, with_new_heads
 
-__all__ = ["TrainResult", "evaluate_streaming", "expected_calibration_error", "train_streaming"]
+__all__ = ["RUN_SHARE", "GroupIndex", "TrainResult", "accuracy_by_movement", "clip_probabilities", "draw_sequences",
+           "evaluate_streaming", "expected_calibration_error", "group_index", "movement_runs", "train_streaming"]
+
+RUN_SHARE = 0.5  # of the training sequences: runs of one movement (as fixed shaking hears them); the rest mix
 
 
 @dataclass
@@ -47,19 +50,46 @@ def expected_calibration_error(probs: np.ndarray, labels: np.ndarray, n_bins: in
     return float(ece)
 
 
-def _groups(clips: Sequence[Clip]) -> list[np.ndarray]:
-    by: dict[str, list[int]] = {}
+@dataclass(frozen=True)
+class GroupIndex:
+    """Clip indices of each group (sorted by name): ``members[g]`` all of group g's, ``runs[g][m]`` those of its
+    movement m (sorted by movement name; one run of all members where movements are unknown)."""
+
+    members: list[np.ndarray]
+    runs: list[list[np.ndarray]]
+
+
+def group_index(clips: Sequence[Clip]) -> GroupIndex:
+    """Where each group's clips, and each of its movements', are in ``clips``."""
+    by: dict[str, dict[str, list[int]]] = {}
     for i, c in enumerate(clips):
-        by.setdefault(str(c.group), []).append(i)
-    return [np.array(v) for _, v in sorted(by.items())]
+        by.setdefault(str(c.group), {}).setdefault(c.movement, []).append(i)
+    groups = [by[g] for g in sorted(by)]
+    return GroupIndex([np.sort(np.concatenate([np.array(v) for v in g.values()])) for g in groups],
+                      [[np.array(g[m]) for m in sorted(g)] for g in groups])
 
 
-def _draw_sequences(groups: list[np.ndarray], n: int, max_shakes: int, rng: np.random.Generator) -> list[np.ndarray]:
-    """``n`` sequences, each up to ``max_shakes`` distinct clips of one random group, in random order."""
+def draw_sequences(index: GroupIndex, n: int, max_shakes: int, rng: np.random.Generator,
+                   run_share: float = RUN_SHARE) -> list[np.ndarray]:
+    """``n`` training sequences of clip indices, each of one random group, in random order.
+
+    With probability ``run_share`` a sequence is a run of one movement (up to ``max_shakes`` clips of one
+    random movement of the group, as a fixed policy hears them); otherwise up to ``max_shakes`` clips of the
+    whole group, movements mixed. Deterministic given ``rng``'s state.
+
+    Returns
+    -------
+    list of np.ndarray [shape=(k,), dtype=int], 1 <= k <= max_shakes
+    """
+    if not 0.0 <= run_share <= 1.0:
+        raise ValueError(f"run_share must be in [0, 1], got {run_share}")
     out = []
-    for g in rng.integers(len(groups), size=n):
-        members = groups[g]
-        out.append(rng.permutation(members)[: min(max_shakes, len(members))])
+    for _ in range(n):
+        g = int(rng.integers(len(index.members)))
+        members = index.members[g]
+        if rng.random() < run_share:
+            members = index.runs[g][int(rng.integers(len(index.runs[g])))]
+        out.append(rng.permutation(members)[:max_shakes])
     return out
 
 
@@ -106,6 +136,9 @@ def train_streaming(
     *,
     arch: dict | None = None,
     max_shakes: int = 8,
+    run_share: float = RUN_SHARE,
+    n_classes: int = len(MATERIALS),
+    init: StreamingNet | None = None,
     batch_size: int = 16,
     lr: float = 2e-3,
     max_epochs: int = 40,
@@ -118,17 +151,25 @@ def train_streaming(
 ) -> TrainResult:
     """Train a :class:`StreamingNet` with the loss taken after every shake of sequences of one group.
 
-    Each sequence holds ``min(max_shakes, group size)`` distinct clips of one group in random order, so its
-    prefixes are the episodes of 1..K shakes. Loss = cross-entropy + ``weight_loss_scale`` x Gaussian NLL of
-    the standardised weight, averaged over all shakes. Adam, early stopping when the validation loss has not
-    improved for ``patience`` evaluations (one per epoch); the best weights are returned.
+    Each sequence holds up to ``max_shakes`` distinct clips of one group in random order, so its prefixes are
+    the episodes of 1..K shakes: a share ``run_share`` of them runs of one movement, the rest movements mixed
+    (:func:`draw_sequences`; validation sequences alike, drawn once). Loss = cross-entropy +
+    ``weight_loss_scale`` x Gaussian NLL of the standardised target, averaged over all shakes. Adam, early
+    stopping when the validation loss has not improved for ``patience`` evaluations (one per epoch); the best
+    weights are returned.
 
     Parameters
     ----------
-    train, val : sequences of :class:`Clip` (or 4-tuples)
-    settings : FeatureSettings (default: the env core's, 27 MFCC of the mix + level)
+    train, val : sequences of :class:`Clip` (or 4- or 5-tuples)
+    settings : FeatureSettings (default: the env core's, 27 MFCC of the mix + level); with ``init``, the
+        settings that net was trained with
     arch : dict, optional
-        ``StreamingNet`` keyword arguments (sizes).
+        ``StreamingNet`` keyword arguments (sizes); ignored with ``init``.
+    n_classes : int
+        Material labels (``Clip.material`` indexes them).
+    init : StreamingNet, optional
+        Start from this net (e.g. one trained on the simulator): its encoder and integrator kept, fresh heads
+        for ``n_classes`` labels, the input standardiser and target scale refitted on ``train``.
     """
     settings = settings or FeatureSettings()
     train, val = as_clips(train), as_clips(val)
@@ -136,16 +177,22 @@ def train_streaming(
     rng = np.random.default_rng(seed)
     start = time.perf_counter()
     feats_tr, feats_va = featurize(train, settings), featurize(val, settings)
-    model = StreamingNet(settings.n_features, n_classes=len(MATERIALS), **(arch or {}))
+    if init is None:
+        model = StreamingNet(settings.n_features, n_classes=n_classes, **(arch or {}))
+    elif init.config["n_features"] != settings.n_features:
+        raise ValueError(f"init net expects {init.config['n_features']} features, settings give {settings.n_features}")
+    else:
+        model = with_new_heads(init, n_classes)
     model.norm.fit(torch.cat(feats_tr))
     model.scale.fit(torch.tensor([c.weight_g for c in train], dtype=torch.float32))
-    groups_tr, groups_va = _groups(train), _groups(val)
-    val_seqs = _draw_sequences(groups_va, max(2 * len(groups_va), 32), max_shakes, np.random.default_rng(seed + 1))
+    index_tr, index_va = group_index(train), group_index(val)
+    val_seqs = draw_sequences(index_va, max(2 * len(index_va.members), 32), max_shakes, np.random.default_rng(seed + 1),
+                              run_share)
     steps = steps_per_epoch or max(10, math.ceil(len(train) / batch_size))
 
     def batch_losses():
         for _ in range(steps):
-            seqs = _draw_sequences(groups_tr, batch_size, max_shakes, rng)
+            seqs = draw_sequences(index_tr, batch_size, max_shakes, rng, run_share)
             yield _sequence_loss(model, train, feats_tr, seqs, weight_loss_scale)[0]
 
     history = fit_with_early_stopping(
@@ -155,31 +202,45 @@ def train_streaming(
 
 
 @torch.no_grad()
+def _run_sequences(model: StreamingNet, feats: list[torch.Tensor], seqs: list[np.ndarray]):
+    """The heads after every shake of each sequence: lists (one per sequence) of probs (S, C), target mean (S,)
+    and std (S,) in the target's unit."""
+    model.eval()
+    probs, mean, std = [], [], []
+    for i in range(0, len(seqs), 64):
+        chunk = seqs[i: i + 64]
+        x, lengths, n_shakes = _batch(feats, chunk)
+        logits, mean_z, log_std_z = model(x, lengths, n_shakes)
+        probs += list(torch.softmax(logits, -1).numpy())
+        mean += list(model.scale.to_grams(mean_z).numpy())
+        std += list((model.scale.std_g * log_std_z.exp()).numpy())
+    return probs, mean, std
+
+
+def clip_probabilities(model: StreamingNet, feats: list[torch.Tensor]) -> np.ndarray:
+    """Material probabilities after hearing each clip alone (one shake from the prior): (N, C)."""
+    probs = _run_sequences(model, feats, [np.array([i]) for i in range(len(feats))])[0]
+    return np.stack([p[0] for p in probs])
+
+
 def evaluate_streaming(model: StreamingNet, clips: Sequence, settings: FeatureSettings,
                        ks: Sequence[int] = (1, 2, 4, 8), sequences_per_group: int = 8, seed: int = 0,
                        feats: list[torch.Tensor] | None = None) -> dict:
     """Accuracy, expected calibration error, weight MAE and NLL after k shakes of held-out episodes.
 
+    Each episode is up to ``max(ks)`` clips of one group in random order (movements mixed).
+
     Returns
     -------
-    dict ``{str(k): {"n", "accuracy", "ece", "weight_mae_g", "weight_nll"}}``; a group with fewer than
-    ``k`` clips adds nothing to ``k``'s figures.
+    dict ``{str(k): {"n", "accuracy", "ece", "weight_mae_g", "weight_nll"}}`` (MAE in the target's unit); a
+    group with fewer than ``k`` clips adds nothing to ``k``'s figures.
     """
     clips = as_clips(clips)
     feats = feats if feats is not None else featurize(clips, settings)
-    model.eval()
-    groups = _groups(clips)
     rng = np.random.default_rng(seed)
-    seqs = [rng.permutation(g)[: max(ks)] for g in groups for _ in range(sequences_per_group)]
+    seqs = [rng.permutation(g)[: max(ks)] for g in group_index(clips).members for _ in range(sequences_per_group)]
+    probs_all, mean_all, std_all = _run_sequences(model, feats, seqs)
     out: dict = {}
-    probs_all, mean_all, std_all = [], [], []
-    for i in range(0, len(seqs), 64):
-        chunk = seqs[i: i + 64]
-        x, lengths, n_shakes = _batch(feats, chunk)
-        logits, mean_z, log_std_z = model(x, lengths, n_shakes)
-        probs_all += list(torch.softmax(logits, -1).numpy())
-        mean_all += list(model.scale.to_grams(mean_z).numpy())
-        std_all += list((model.scale.std_g * log_std_z.exp()).numpy())
     for k in ks:
         rows = [r for r, q in enumerate(seqs) if len(q) >= k]
         if not rows:
@@ -200,3 +261,34 @@ def evaluate_streaming(model: StreamingNet, clips: Sequence, settings: FeatureSe
             "weight_nll": float(nll.mean()) if ok.any() else float("nan"),
         }
     return out
+
+
+def movement_runs(index: GroupIndex, max_shakes: int, orders: int, rng: np.random.Generator) -> list[np.ndarray]:
+    """``orders`` random orders of each group's clips of each movement, up to ``max_shakes`` of them: the
+    sequences fixed shaking plays (clip indices, one movement of one group each)."""
+    return [rng.permutation(run)[:max_shakes] for runs in index.runs for run in runs for _ in range(orders)]
+
+
+def accuracy_by_movement(model: StreamingNet, clips: Sequence, settings: FeatureSettings, max_shakes: int = 8,
+                         orders: int = 8, seed: int = 0, feats: list[torch.Tensor] | None = None) -> dict:
+    """Accuracy after 1..``max_shakes`` shakes of ONE movement from ONE group, as a fixed policy hears them.
+
+    For each group and each of its movements, ``orders`` random orders of that movement's clips (up to
+    ``max_shakes`` of them, :func:`movement_runs`) are played to the core from its prior.
+
+    Returns
+    -------
+    dict ``{movement: {str(k): accuracy}}``, movements sorted by name (``""``: clips of unknown movement); a
+    count ``k`` is absent where no run holds ``k`` clips.
+    """
+    clips = as_clips(clips)
+    feats = feats if feats is not None else featurize(clips, settings)
+    seqs = movement_runs(group_index(clips), max_shakes, orders, np.random.default_rng(seed))
+    probs = _run_sequences(model, feats, seqs)[0]
+    hits: dict[str, dict[int, list[bool]]] = {}
+    for q, p in zip(seqs, probs, strict=True):
+        first = clips[q[0]]
+        row = hits.setdefault(first.movement, {})
+        for k in range(1, len(q) + 1):
+            row.setdefault(k, []).append(bool(p[k - 1].argmax() == first.material))
+    return {m: {str(k): float(np.mean(v)) for k, v in sorted(hits[m].items())} for m in sorted(hits)}

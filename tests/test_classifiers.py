@@ -29,6 +29,8 @@ from classifiers.paper import make_split
 from classifiers.splits import split_by_handover
 from classifiers.train_streaming import evaluate_streaming, expected_calibration_error, train_streaming
 from nico_shake_env.capsules import MATERIALS
+from nico_shake_env.commands import DEFAULT_ANGLES_DEG, DEFAULT_FREQUENCIES_HZ, ShakeCommand
+from nico_shake_env.dataset import GRAMS
 from nico_shake_env.version import SIM_VERSION
 
 torch.set_num_threads(1)
@@ -146,6 +148,33 @@ def test_streaming_equals_offline():
     np.testing.assert_allclose(core.update(clips[0]).probs, core.predict_offline(clips[:1]).probs, atol=1e-5)
 
 
+def test_core_takes_any_label_set_and_says_which():
+    s = FeatureSettings()
+    labels = ("brass", "screws", "spheres")
+    core = SensingCore(StreamingNet(s.n_features, n_classes=3), s, labels)
+    assert core.labels == labels and core.update(_noise_clip()).probs.shape == (3,)
+    with pytest.raises(ValueError, match="3 material outputs"):
+        SensingCore(StreamingNet(s.n_features, n_classes=3), s, MATERIALS)
+
+
+def test_new_heads_keep_the_trunk():
+    from classifiers.networks import PaperNet, with_new_heads
+
+    torch.manual_seed(0)
+    sim = StreamingNet(28)
+    real = with_new_heads(sim, 5)
+    assert real.config["n_classes"] == 5 and real.heads.material.out_features == 5
+    new = real.state_dict()
+    kept = {k for k, v in sim.state_dict().items() if v.shape == new[k].shape and torch.equal(v, new[k])}
+    assert kept == {k for k in new if not k.startswith("heads.")}  # encoder, projection, integrator, buffers
+    paper = with_new_heads(PaperMaterialNet(21, hidden=(16, 8)), 3)
+    assert paper.head.out_features == 3 and not paper.is_regressor
+    with pytest.raises(ValueError, match="no material head"):
+        with_new_heads(PaperWeightNet(21, hidden=(16, 8)), 3)
+    with pytest.raises(ValueError, match="2 or more labels"):  # one material is not a regressor in disguise
+        PaperNet(21, (16, 8), 1, task="material")
+
+
 def test_sample_rate_and_shape_checks():
     core = _untrained_core()
     belief = core.update(_noise_clip(27_563), sample_rate=44_100)  # resampled to 48 kHz
@@ -220,10 +249,13 @@ def test_paper_command_on_tiny_dataset(sim_clips, tmp_path):
         writer.add(c.audio, 48_000, clip_id=f"c{i:03d}", capsule_id=capsule, material=MATERIALS[c.material],
                    weight_g=c.weight_g, handover=int(handover), shake_index=i % 6, angle_deg=0.0,
                    frequency_hz=1.0, backend="sim", group=c.group)
-    assert split_sizes(1080) == (1000, 80) and split_sizes(2000) == (1000, 80) and split_sizes(72) == (67, 5)
+    assert split_sizes(1080) == (1000, 80) and split_sizes(72) == (67, 5)
+    assert split_sizes(8989) == (8323, 666)  # the test side scales: not the paper's 80 of a larger set
     out = tmp_path / "out"
-    main(["--data", str(root), "--out", str(out), "--splits", "2", "--max-epochs", "4", "--quiet"])
+    main(["--data", str(root), "--out", str(out), "--splits", "2", "--max-epochs", "4", "--quiet", "--save-material"])
     res = json.loads((out / "results.json").read_text())
+    saved = load_checkpoint(out / "material_net.pt")
+    assert saved["kind"] == "paper" and saved["config"]["task"] == "material" and saved["labels"] == MATERIALS
     assert (res["clips"], res["splits"], res["split"], res["labels"]) == (72, 2, "random", list(MATERIALS))
     assert res["split_sizes"] == {"train": 62, "val": 5, "test": 5}
     material, weight = res["material"], res["weight"]
@@ -241,7 +273,9 @@ def test_paper_command_on_tiny_dataset(sim_clips, tmp_path):
     table1 = list(csv.reader((out / "table1_confusion.csv").read_text().splitlines()))
     assert table1[0] == ["true \\ predicted", *present] and [r[0] for r in table1[1:]] == present
     table2 = list(csv.reader((out / "table2_weight.csv").read_text().splitlines()))
-    assert [r[0] for r in table2[1:]] == [*present, "all", "guess the mean"]
+    assert [r[0] for r in table2[1:]] == [*present, "all", "all, per recording", "guess the mean"]
+    assert table2[0] == ["material", "weight_g", "mae_g"] and res["tasks"] == ["material", "weight"]
+    assert weight["unit"] == "g" and weight["mae_g"] == weight["mae"] and weight["group_mae"] > 0
     for name in ("table1_confusion.md", "table2_weight.md", "confusion.png"):
         assert (out / name).is_file(), name
 
@@ -261,7 +295,7 @@ def test_leave_one_recording_out_keeps_every_recording_whole():
 
     groups = [f"rec{g}" for g in range(5) for _ in range(3)]
     clips = [Clip(np.zeros((10, 2), np.float32), i % 2, float("nan"), g) for i, g in enumerate(groups)]
-    data = LoadedData(clips, ("a", "b"), ["x"] * len(clips), "", {}, 48000)
+    data = LoadedData(clips, ("a", "b"), ["x"] * len(clips), "", {}, 48000, [0] * len(clips), GRAMS)
     rng = np.random.default_rng(0)
     tested = []
     for fold in range(5):
@@ -278,7 +312,7 @@ def test_handover_split_holds_out_whole_handovers_and_trains_on_every_tested_cap
     capsules = [f"cap{c}" for c in range(30) for _ in range(2) for _ in range(18)]  # the paper: 30 x 2 x 18
     groups = [f"cap{c}/h{h}" for c in range(30) for h in range(2) for _ in range(18)]
     clips = [Clip(np.zeros((10, 2), np.float32), 0, 1.0, g) for g in groups]
-    data = LoadedData(clips, ("a",), capsules, "", {}, 48000)
+    data = LoadedData(clips, ("a",), capsules, "", {}, 48000, [0] * len(clips), GRAMS)
     rng = np.random.default_rng(0)
     for _ in range(15):
         tr, va, te = make_split(data, "handover", rng)
@@ -289,19 +323,109 @@ def test_handover_split_holds_out_whole_handovers_and_trains_on_every_tested_cap
         assert {capsules[i] for i in (*va, *te)} <= trained  # no capsule is judged unheard
 
 
-def test_report_hears_a_dataset_and_refuses_the_cores_own_training_set(tmp_path, capsys):
+@pytest.fixture(scope="module")
+def grid_data(tmp_path_factory):
+    """A grid dataset: coins-2 and sand-2, one hand-over of 18 shakes each (2 of each of the 9 movements)."""
+    from nico_shake_env.record import record
+
+    return record(tmp_path_factory.mktemp("grid"), protocol="grid", capsules=["coins-2", "sand-2"], shakes=18,
+                  handovers=1, seed=4, progress=False)
+
+
+def test_report_tables_accuracy_per_movement_and_refuses_the_cores_own_training_set(grid_data, tmp_path, capsys):
     import hashlib
 
     from classifiers.report import main as report_main
-    from nico_shake_env.record import record
 
-    data = record(tmp_path / "d", protocol="grid", capsules=["coins-2", "sand-2"], shakes=4, handovers=1, seed=4,
-                  progress=False)
-    report = report_main(["--data", str(data), "--shakes", "1,2"])
-    assert report["1"]["n"] == report["2"]["n"] == 16 and 0 <= report["2"]["accuracy"] <= 1
-    assert "| 2 |" in capsys.readouterr().out
     core = _untrained_core()
-    core.fingerprint = {"data_sha256": hashlib.sha256((data / "manifest.csv").read_bytes()).hexdigest()}
+    material = core.model.heads.material
+    with torch.no_grad():  # a core that always answers coins: right on exactly the coins-2 runs, half of them
+        material.weight.zero_()
+        material.bias.copy_(torch.tensor([10.0] + [0.0] * (len(MATERIALS) - 1)))
+    core.save(tmp_path / "coins.pt")
+    report = report_main(["--data", str(grid_data), "--checkpoint", str(tmp_path / "coins.pt"), "--shakes", "1,2",
+                          "--out", str(tmp_path / "out")])
+    assert json.loads((tmp_path / "out" / "report.json").read_text()) == report
+    assert report["by_shakes"]["1"]["n"] == report["by_shakes"]["2"]["n"] == 16
+    movements = sorted(ShakeCommand(a, f).movement for a in DEFAULT_ANGLES_DEG for f in DEFAULT_FREQUENCIES_HZ)
+    assert list(report["by_movement"]) == movements and "45deg-1.5Hz" in movements
+    assert all(row == {"1": 0.5, "2": 0.5} for row in report["by_movement"].values())  # 2 clips per movement
+    assert "| 45deg-1.5Hz | 0.500 | 0.500 |" in capsys.readouterr().out
+    assert report["accumulation"] == {"max_drop": 0.0, "where": None, "ends_below_start": [], "holds": True}
+    core.fingerprint = {"data_sha256": hashlib.sha256((grid_data / "manifest.csv").read_bytes()).hexdigest()}
     core.save(tmp_path / "core.pt")
     with pytest.raises(SystemExit, match="the dataset the core was trained on"):
-        report_main(["--data", str(data), "--checkpoint", str(tmp_path / "core.pt")])
+        report_main(["--data", str(grid_data), "--checkpoint", str(tmp_path / "core.pt")])
+
+
+def test_accumulation_finds_the_largest_fall_and_a_movement_that_ends_below_its_start():
+    from classifiers.report import accumulation
+
+    table = {"0deg-1Hz": {"1": 0.8, "2": 0.9, "4": 0.87, "8": 0.88}, "90deg-1Hz": {"1": 0.9, "2": 0.89, "8": 0.89}}
+    found = accumulation(table)
+    assert found["max_drop"] == pytest.approx(0.03) and found["where"] == "0deg-1Hz 2->4"
+    assert found["ends_below_start"] == ["90deg-1Hz"] and not found["holds"]
+    assert accumulation({"0deg-1Hz": {"1": 0.8, "2": 0.79, "8": 0.9}})["holds"]
+
+
+def test_by_movement_plays_runs_of_one_movement_of_one_hand_over(grid_data):
+    from classifiers.data import load_clips
+    from classifiers.train_streaming import group_index, movement_runs
+
+    clips = load_clips(grid_data).clips
+    runs = movement_runs(group_index(clips), 8, 3, np.random.default_rng(0))
+    assert len(runs) == 2 * 9 * 3 and all(len(q) == 2 for q in runs)  # 2 clips of each movement per hand-over
+    assert all(len({(clips[i].group, clips[i].movement) for i in q}) == 1 for q in runs)
+    assert {(clips[q[0]].group, clips[q[0]].movement) for q in runs} == {(c.group, c.movement) for c in clips}
+
+
+# ---- training sequences: runs of one movement and mixed ----------------------------------------------------
+
+def _grid_clips(groups=2, per_movement=8, n=4800):
+    """Quiet noise clips of ``groups`` hand-overs, ``per_movement`` of each of the 9 grid movements (3 materials)."""
+    movements = [ShakeCommand(a, f).movement for a in DEFAULT_ANGLES_DEG for f in DEFAULT_FREQUENCIES_HZ]
+    return [Clip(_noise_clip(n, seed=len(movements) * per_movement * g + i), g % 3, 10.0 + g, f"cap{g}/h0", m)
+            for g in range(groups) for i, m in enumerate(movements * per_movement)]
+
+
+def _kinds(clips, seqs):
+    """(runs of one movement, sequences that mix movements); every sequence must stay in one group."""
+    assert all(len({clips[i].group for i in q}) == 1 for q in seqs)
+    pure = [q for q in seqs if len({clips[i].movement for i in q}) == 1]
+    return pure, [q for q in seqs if len({clips[i].movement for i in q}) > 1]
+
+
+def test_sampler_draws_long_runs_of_one_movement_and_mixed_sequences_deterministically():
+    from classifiers.train_streaming import RUN_SHARE, draw_sequences, group_index
+
+    clips = _grid_clips()
+    index = group_index(clips)
+    seqs = draw_sequences(index, 400, 8, np.random.default_rng(0))
+    pure, mixed = _kinds(clips, seqs)
+    assert len(pure) + len(mixed) == 400 and all(len(q) == 8 for q in seqs)
+    assert abs(len(pure) / 400 - RUN_SHARE) < 0.1 and 0 < RUN_SHARE < 1
+    again = draw_sequences(index, 400, 8, np.random.default_rng(0))
+    assert all(np.array_equal(a, b) for a, b in zip(seqs, again, strict=True))
+    assert not _kinds(clips, draw_sequences(index, 100, 8, np.random.default_rng(1), run_share=0.0))[0]
+    assert not _kinds(clips, draw_sequences(index, 100, 8, np.random.default_rng(1), run_share=1.0))[1]
+    with pytest.raises(ValueError, match="run_share"):
+        draw_sequences(index, 1, 8, np.random.default_rng(1), run_share=1.5)
+
+
+def test_training_hears_both_kinds_of_sequence(monkeypatch):
+    from classifiers import train_streaming as ts
+
+    drawn, draw = [], ts.draw_sequences
+
+    def spy(*args, **kwargs):
+        drawn.append(seqs := draw(*args, **kwargs))
+        return seqs
+
+    monkeypatch.setattr(ts, "draw_sequences", spy)
+    clips = _grid_clips(groups=3)
+    result = ts.train_streaming(clips[::2], clips[1::2], max_epochs=2, steps_per_epoch=3, patience=5, seed=0,
+                                arch={"encoder_hidden": 16, "embedding": 8, "integrator_hidden": 8})
+    assert len(result.history) == 2
+    training = [q for batch in drawn[1:] for q in batch]  # drawn[0]: the validation sequences
+    pure, mixed = _kinds(clips[::2], training)
+    assert max(len(q) for q in pure) == 4 and mixed  # runs as long as the group's clips of one movement allow

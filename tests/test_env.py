@@ -343,3 +343,12 @@ def test_noise_gain_range_draws_one_gain_per_episode_from_the_env_rng(dataset):
     for bad in ((0.2, 0.1), (0.0, 1.5), (0.1, 0.2, 0.3), "loud"):
         with pytest.raises(ValueError, match="noise_gain"):
             _make("replay", dataset, noise_gain=bad)
+
+
+def test_a_core_of_other_labels_is_refused(dataset):
+    from classifiers import SensingCore
+
+    core = SensingCore.load_default()
+    core.labels = ("screws", "nuts")
+    with pytest.raises(ValueError, match=r"has labels \['screws', 'nuts'\]; NicoShake observes the ten materials"):
+        _make("replay", dataset, sensing=core)

@@ -210,9 +210,14 @@ def test_torch_dataset_loads_lazily(small):
 
 
 def test_import_the_real_ramp_recordings(tmp_path):
-    import_folder(RAMP, tmp_path, pattern=r"(?P<material>.+)_(?P<take>\d+)\.wav")
+    summary = import_folder(RAMP, tmp_path, pattern=r"(?P<material>.+)_(?P<take>\d+)\.wav", progress=False)
     ds = open_dataset(tmp_path)
     ds.verify()
+    lengths = [-(-sf.info(p).frames * 480 // 441) for p in sorted(RAMP.glob("*.wav"))]  # at 48 kHz
+    assert (summary.files, summary.clips, len(ds)) == (20, sum(n // 30000 for n in lengths), len(ds))
+    assert summary.dropped_tails == sum(n % 30000 > 0 for n in lengths)
+    assert summary.dropped_s == pytest.approx(sum(n % 30000 for n in lengths) / 48000)
+    assert ds.target.unit == "g" and "target" not in ds.info  # grams stay the default, unwritten
     assert ds.materials == ("messing_nut_M4", "plastic_spheres", "screws", "steel_nut_M3", "steel_nut_M4")
     assert {r.source for r in ds.rows} == {p.name for p in RAMP.glob("*.wav")}  # every recording imported
     for row in ds.rows:
@@ -228,10 +233,17 @@ def test_import_with_a_labels_csv_and_bad_labels(tmp_path):
     src = tmp_path / "src"
     src.mkdir()
     sf.write(src / "a.wav", np.zeros(16000, np.float32), 16000)  # mono, 1 s, 16 kHz
-    (tmp_path / "labels.csv").write_text("file,material,weight_g\na.wav,rice,9.0\n")
-    import_folder(src, tmp_path / "ds", labels_csv=tmp_path / "labels.csv")
+    (tmp_path / "labels.csv").write_text("file,material,weight_g,take\na.wav,rice,9.0,4\n")
+    import_folder(src, tmp_path / "ds", labels_csv=tmp_path / "labels.csv", progress=False)
     ds = open_dataset(tmp_path / "ds")
     assert len(ds) == 1 and ds.rows[0].weight_g == 9.0 and ds.audio(0).shape == (30000, 2)
+    assert ds.rows[0].handover == 4  # the take column is the manifest's handover
+    (tmp_path / "bad.csv").write_text("file,material,weight_g,take\na.wav,rice,9.0,second\n")
+    with pytest.raises(DatasetError, match="a.wav: label 'take' is not a valid int: 'second'"):
+        import_folder(src, tmp_path / "ds4", labels_csv=tmp_path / "bad.csv", progress=False)
+    (tmp_path / "grams.csv").write_text("file,material,grams\na.wav,rice,heavy\n")
+    with pytest.raises(DatasetError, match="a.wav: label 'grams' is not a valid float: 'heavy'"):
+        import_folder(src, tmp_path / "ds5", labels_csv=tmp_path / "grams.csv", target="grams:g", progress=False)
     with pytest.raises(DatasetError, match="a.wav: file name does not match"):
         import_folder(src, tmp_path / "ds2", pattern=r"(?P<material>\w+)_\d+\.wav")
     (src / "b.wav").write_bytes(b"not audio")

@@ -2,7 +2,8 @@
 
 One row of ``manifest.csv`` per clip, the columns of :data:`MANIFEST_COLUMNS`. ``dataset.json`` says what holds
 for the whole set (format version, backend and its settings, seed, protocol, the label list in
-``materials``). See ``recordings/README.md``.
+``materials``, and ``target``: the name and unit of the number the ``weight_g`` column holds). See
+``recordings/README.md``.
 """
 
 from __future__ import annotations
@@ -12,7 +13,8 @@ import math
 from dataclasses import dataclass, fields
 from pathlib import Path
 
-__all__ = ["FORMAT_VERSION", "MANIFEST_COLUMNS", "ClipRow", "DatasetError", "recorded_sim_version", "sha256_of"]
+__all__ = ["FORMAT_VERSION", "GRAMS", "MANIFEST_COLUMNS", "ClipRow", "DatasetError", "Target", "recorded_sim_version",
+           "sha256_of"]
 
 FORMAT_VERSION = 1
 MANIFEST_COLUMNS: tuple[str, ...] = (
@@ -29,6 +31,36 @@ def sha256_of(path: str | Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
+@dataclass(frozen=True)
+class Target:
+    """The regression target of a dataset: what the manifest's ``weight_g`` column holds, and in which unit.
+
+    ``dataset.json``'s ``"target": {"name": "matches", "unit": "count"}``; a dataset without it (every one the
+    simulator or the robot records) holds the fill weight in grams, :data:`GRAMS`. The column keeps its name
+    ``weight_g`` whatever the unit, so datasets of format version 1 read unchanged.
+    """
+
+    name: str = "weight"
+    unit: str = "g"
+
+    def to_dict(self) -> dict[str, str]:
+        return {"name": self.name, "unit": self.unit}
+
+    @classmethod
+    def of(cls, info: dict, *, where: str = "dataset.json") -> Target:
+        """The target ``info`` (a ``dataset.json``) declares; :data:`GRAMS` when it declares none."""
+        raw = info.get("target")
+        if raw is None:
+            return GRAMS
+        if not isinstance(raw, dict) or set(raw) != {"name", "unit"} or not all(
+                isinstance(v, str) and v for v in raw.values()):
+            raise DatasetError(f"{where}: field 'target' must be {{\"name\": str, \"unit\": str}}, got {raw!r}")
+        return cls(raw["name"], raw["unit"])
+
+
+GRAMS = Target()
+
+
 def recorded_sim_version(info: dict) -> str | None:
     """The simulator version a ``dataset.json`` says its clips were recorded with; None for robot or imported
     audio."""
@@ -41,6 +73,9 @@ def recorded_sim_version(info: dict) -> str | None:
 @dataclass(frozen=True)
 class ClipRow:
     """One clip of a dataset. ``weight_g``, ``angle_deg`` and ``frequency_hz`` are NaN where unknown.
+
+    ``weight_g`` holds the dataset's regression target (:class:`Target`): grams unless ``dataset.json`` says
+    otherwise.
 
     ``group`` names the clips that must stay on one side of a train/test split (a hand-over, or one imported
     recording); ``source`` and ``start_sample`` say where an imported clip was cut from.

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import soundfile as sf
 
-from .format import FORMAT_VERSION, MANIFEST_COLUMNS, ClipRow, DatasetError, recorded_sim_version, sha256_of
+from .format import FORMAT_VERSION, MANIFEST_COLUMNS, ClipRow, DatasetError, Target, recorded_sim_version, sha256_of
 
 __all__ = ["Dataset", "open_dataset"]
 
@@ -27,6 +27,8 @@ class Dataset:
     rows : list of ClipRow
     materials : tuple of str
         The label list, in order.
+    target : Target
+        What the ``weight_g`` column holds (name and unit; grams by default).
     """
 
     def __init__(self, root: str | Path) -> None:
@@ -44,6 +46,7 @@ class Dataset:
             raise DatasetError(f"{info_path}: format_version {self.info.get('format_version')!r}, "
                                f"this code reads {FORMAT_VERSION}")
         self.materials = tuple(self.info.get("materials", ()))
+        self.target = Target.of(self.info, where=str(info_path))
         self.sample_rate = self.info.get("sample_rate")
         self.rows: list[ClipRow] = []
         seen: dict[str, int] = {}

@@ -366,7 +366,12 @@ def _make_sensing(sensing):
     from classifiers import SensingCore
 
     if sensing is None:
-        return SensingCore.load_default()
-    if isinstance(sensing, str | Path):
-        return SensingCore.load(sensing)
-    return copy.deepcopy(sensing)  # one core per env: envs of a vector env must not share recurrent state
+        core = SensingCore.load_default()
+    elif isinstance(sensing, str | Path):
+        core = SensingCore.load(sensing)
+    else:
+        core = copy.deepcopy(sensing)  # one core per env: envs of a vector env must not share recurrent state
+    if tuple(core.labels) != MATERIALS:
+        raise ValueError(f"sensing core {sensing!r} has labels {list(core.labels)}; NicoShake observes the ten "
+                         f"materials {list(MATERIALS)} in that order: train it on simulated or robot data of them")
+    return core

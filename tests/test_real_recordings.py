@@ -1,0 +1,136 @@
+"""Users' own recordings from the command line alone: import with a numeric target, the paper's nets by task
+and by take, and a streaming core trained on (and reporting) an imported label set."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import soundfile as sf
+
+from classifiers import SensingCore
+from classifiers.data import load_clips
+from classifiers.paper import choose_tasks, group_mae
+from classifiers.paper import main as paper_main
+from classifiers.report import main as report_main
+from classifiers.sensing import DEFAULT_CHECKPOINT
+from classifiers.train_default import main as train_default_main
+from nico_shake_env.dataset import Target, open_dataset
+from nico_shake_env.dataset.importer import main as import_main
+
+RAMP = Path(__file__).resolve().parents[1] / "recordings" / "ramp-rolling-bulk"  # real audio, CC-BY 4.0 (README)
+COUNTS, TAKES = (5, 10, 20, 40), (1, 2, 3)
+
+
+@pytest.fixture(scope="module")
+def matchbox(tmp_path_factory):
+    """One container shaken with 5 to 40 matches in 3 takes: 12 mono 16 kHz files of 1.4 s, imported with
+    ``--target matches:count``; each file gives 2 clips and drops a 0.15 s tail."""
+    root = tmp_path_factory.mktemp("matchbox")
+    src = root / "src"
+    src.mkdir()
+    rng = np.random.default_rng(0)
+    for count in COUNTS:
+        for take in TAKES:
+            audio = 0.01 * rng.standard_normal(22_400)
+            for at in rng.integers(0, 22_000, size=count):  # one click per match
+                audio[at: at + 400] += 0.3 * np.exp(-np.arange(400) / 60.0) * rng.standard_normal(400)
+            sf.write(src / f"box_{count}_{take}.wav", audio.astype(np.float32), 16_000)
+    summary = import_main([str(src), "--out", str(root / "ds"), "--pattern", r"box_(?P<matches>\d+)_(?P<take>\d+)\.wav",
+                           "--material", "matches", "--target", "matches:count", "--no-progress"])
+    return root / "ds", summary
+
+
+def test_import_carries_a_numeric_target_from_the_file_names(matchbox, capsys):
+    root, summary = matchbox
+    ds = open_dataset(root)
+    assert ds.target == Target("matches", "count") and ds.materials == ("matches",)
+    assert json.loads((root / "dataset.json").read_text())["target"] == {"name": "matches", "unit": "count"}
+    assert sorted({(r.weight_g, r.handover) for r in ds.rows}) == [(float(c), t) for c in COUNTS for t in TAKES]
+    assert (summary.files, summary.clips, len(ds)) == (12, 24, 24)
+    assert summary.dropped_tails == 12 and summary.dropped_s == pytest.approx(12 * 0.15)
+
+
+def test_one_material_trains_the_weight_net_by_take_in_the_targets_unit(matchbox, tmp_path):
+    root, _ = matchbox
+    assert choose_tasks(None, load_clips(root)) == ("weight",)  # the default on one material
+    with pytest.raises(SystemExit, match="one material"):
+        paper_main(["--data", str(root), "--out", str(tmp_path / "m"), "--task", "material", "--quiet"])
+    res = paper_main(["--data", str(root), "--out", str(tmp_path / "w"), "--task", "weight", "--split", "take",
+                      "--test-takes", "3", "--splits", "1", "--max-epochs", "2", "--quiet"])
+    assert res == json.loads((tmp_path / "w" / "results.json").read_text())
+    assert res["tasks"] == ["weight"] and res["material"] is None and res["test_takes"] == [3]
+    assert res["split_sizes"] == {"train": 14, "val": 2, "test": 8}  # take 3: 4 files of 2 clips
+    weight = res["weight"]
+    assert (weight["name"], weight["unit"]) == ("matches", "count") and "mae_g" not in weight
+    assert weight["mae"] > 0 and weight["group_mae"] > 0 and weight["baseline_mae"] > 0
+    assert "mae_count" in (tmp_path / "w" / "table2_weight.csv").read_text()
+
+
+def test_group_mae_averages_each_recordings_predictions_first():
+    pred, truth = np.array([1.0, 3.0, 10.0, 14.0]), np.array([2.0, 2.0, 10.0, 10.0])
+    assert group_mae(pred, truth, ["a", "a", "b", "b"]) == pytest.approx((0 + 2) / 2)  # per clip it would be 1.75
+
+
+def test_take_split_holds_out_whole_takes_and_says_what_is_missing(matchbox, tmp_path):
+    from classifiers.paper import make_split
+
+    data = load_clips(matchbox[0])
+    takes = np.array(data.takes)
+    for fold in range(3):
+        tr, va, te = make_split(data, "take", np.random.default_rng(fold), fold=fold)
+        assert set(takes[te]) == {fold + 1} and not set(takes[tr]) & {fold + 1} and not set(takes[va]) & {fold + 1}
+    with pytest.raises(ValueError, match=r"test takes \[7\] are not in the data, whose takes are \[1, 2, 3\]"):
+        make_split(data, "take", np.random.default_rng(0), test_takes=[7])
+
+
+@pytest.fixture(scope="module")
+def ramp(tmp_path_factory):
+    """The real ramp recordings, imported twice: 0.625 s clips, and clips every 0.3 s (another manifest)."""
+    root = tmp_path_factory.mktemp("ramp")
+    pattern = r"(?P<material>.+)_(?P<take>\d+)\.wav"
+    import_main([str(RAMP), "--out", str(root / "cut"), "--pattern", pattern, "--no-progress"])
+    import_main([str(RAMP), "--out", str(root / "hop"), "--pattern", pattern, "--hop-s", "0.3", "--no-progress"])
+    return root
+
+
+def test_streaming_core_trains_from_the_sim_core_and_reports_on_an_imported_label_set(ramp, tmp_path):
+    metrics = train_default_main(["--data", str(ramp / "cut"), "--out", str(tmp_path / "ramp.pt"), "--max-epochs", "2",
+                                  "--init", str(DEFAULT_CHECKPOINT)])
+    labels = ("messing_nut_M4", "plastic_spheres", "screws", "steel_nut_M3", "steel_nut_M4")
+    core = SensingCore.load(tmp_path / "ramp.pt")
+    assert core.labels == labels and core.prior().probs.shape == (5,)
+    assert metrics["init"]["fingerprint"]["sim_version"] is not None and core.fingerprint["sim_version"] is None
+    report = report_main(["--data", str(ramp / "hop"), "--checkpoint", str(tmp_path / "ramp.pt"), "--out",
+                          str(tmp_path / "report")])
+    assert report["labels"] == list(labels) and 0 <= report["by_shakes"]["1"]["accuracy"] <= 1
+    assert list(report["by_movement"]) == [""]  # imported audio: movement unknown
+    with pytest.raises(SystemExit, match=r"materials \['messing_nut_M4'.*not in the label list.*core's labels"):
+        report_main(["--data", str(ramp / "hop")])  # the shipped core knows the ten materials only
+
+
+def test_paper_material_net_starts_from_a_saved_one(ramp, tmp_path):
+    from classifiers import FeatureSettings, PaperMaterialNet, save_checkpoint
+    from nico_shake_env.capsules import MATERIALS
+
+    sim_net = save_checkpoint(tmp_path / "sim.pt", PaperMaterialNet(21, hidden=(32, 16)),
+                              FeatureSettings(n_mfcc=21, level=False), MATERIALS, sim="1")
+    res = paper_main(["--data", str(ramp / "cut"), "--out", str(tmp_path / "out"), "--init", str(sim_net), "--split",
+                      "take", "--test-takes", "4", "--splits", "1", "--max-epochs", "1", "--quiet"])
+    assert res["init"] == str(sim_net) and res["tasks"] == ["material"] and len(res["labels"]) == 5
+    assert res["features"]["material"] == FeatureSettings(n_mfcc=21, level=False).to_dict()
+    assert res["split_sizes"]["test"] == sum(r.handover == 4 for r in open_dataset(ramp / "cut").rows)
+    with pytest.raises(SystemExit, match="holds no paper material net"):
+        paper_main(["--data", str(ramp / "cut"), "--out", str(tmp_path / "x"), "--init", str(DEFAULT_CHECKPOINT)])
+
+
+def test_pretraining_study_validates_on_training_recordings_and_resamples_whole_recordings():
+    from classifiers.pretraining_study import bootstrap_by_group, validation_clips
+
+    groups = np.array(["a", "a", "a", "b", "c", "c"])
+    held = validation_clips(groups, np.array([0, 1, 2, 3]), np.random.default_rng(0))
+    assert len(held) == 1 and held[0] in (0, 1, 2)  # one clip of a; b has one clip; c is not trained on
+    correct = np.array([[1.0, 0.0, 0.0, 0.0], [1.0, 1.0, 1.0, 1.0]])  # arms x test clips: a 1 clip, b 3 clips
+    boot = bootstrap_by_group(correct, np.array(["a", "b", "b", "b"]), np.array(["x", "y", "y", "y"]),
+                              np.random.default_rng(0), n=50)
+    np.testing.assert_allclose(boot, [[0.25, 1.0]] * 50)  # one recording per material: always both, clip-weighted
