@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import soundfile as sf
 
+import nico_shake_env
 from nico_shake_env import ShakeCommand
 from nico_shake_env.backends import ReplayBackend
 from nico_shake_env.dataset import DatasetError, DatasetWriter, open_dataset
@@ -291,4 +292,4 @@ def test_import_refuses_two_files_with_one_stem(tmp_path):
 
 def test_replay_tells_its_simulator_version_and_fewest_repetitions(small):
     replay = ReplayBackend(small)
-    assert replay.sim_version == "1" and replay.repetitions() == 2  # 2 shakes per movement in a hand-over
+    assert replay.sim_version == nico_shake_env.SIM_VERSION and replay.repetitions() == 2  # 2 shakes per movement in a hand-over
