@@ -292,4 +292,5 @@ def test_import_refuses_two_files_with_one_stem(tmp_path):
 
 def test_replay_tells_its_simulator_version_and_fewest_repetitions(small):
     replay = ReplayBackend(small)
-    assert replay.sim_version == nico_shake_env.SIM_VERSION and replay.repetitions() == 2  # 2 shakes per movement in a hand-over
+    assert replay.sim_version == nico_shake_env.SIM_VERSION
+    assert replay.repetitions() == 2  # 2 shakes per movement in a hand-over
