@@ -15,7 +15,7 @@ import numpy as np
 from scipy import fft as sfft
 from scipy.signal import windows
 
-from ..package_data import asset_path
+from ..package_data import asset_path, read_bank
 
 SPEED_OF_SOUND = 343.0
 """m/s."""
@@ -47,18 +47,10 @@ class HrirBank:
     @classmethod
     def load(cls, path: str | Path) -> HrirBank:
         """Read a bank saved by ``make_assets`` (keys: the attribute names)."""
-        path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(
-                f"HRIR bank {path} is missing; run python -m nico_shake_env.audio.make_assets")
-        with np.load(path) as data:
-            missing = {"azimuth_deg", "elevation_deg", "hrir", "sample_rate", "source"} - set(data.files)
-            if missing:
-                raise ValueError(f"HRIR bank {path} lacks keys {sorted(missing)}")
-            bank = cls(azimuth_deg=data["azimuth_deg"].astype(float),
-                       elevation_deg=data["elevation_deg"].astype(float),
-                       hrir=data["hrir"].astype(np.float32), sample_rate=int(data["sample_rate"]),
-                       source=str(data["source"]))
+        data = read_bank(path, ("azimuth_deg", "elevation_deg", "hrir", "sample_rate", "source"), "HRIR bank")
+        bank = cls(azimuth_deg=data["azimuth_deg"].astype(float), elevation_deg=data["elevation_deg"].astype(float),
+                   hrir=data["hrir"].astype(np.float32), sample_rate=int(data["sample_rate"]),
+                   source=str(data["source"]))
         k = len(bank.azimuth_deg)
         shape = bank.hrir.shape
         if bank.hrir.ndim != 3 or shape[0] != k or shape[2] != 2 or len(bank.elevation_deg) != k:

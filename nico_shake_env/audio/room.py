@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from scipy.signal import fftconvolve
 
-from ..package_data import asset_path
+from ..package_data import asset_path, read_bank
 
 DEFAULT_RIR_PATH = asset_path("audio", "office_rirs.npz")
 
@@ -43,17 +43,10 @@ class RoomBank:
     @classmethod
     def load(cls, path: str | Path) -> RoomBank:
         """Read a bank saved by ``make_assets`` (keys: the attribute names)."""
-        path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(
-                f"room bank {path} is missing; run python -m nico_shake_env.audio.make_assets")
-        with np.load(path) as data:
-            missing = {"rir", "rt60_s", "room_dims", "drr_db", "sample_rate"} - set(data.files)
-            if missing:
-                raise ValueError(f"room bank {path} lacks keys {sorted(missing)}")
-            bank = cls(rir=data["rir"].astype(np.float32), rt60_s=data["rt60_s"].astype(float),
-                       room_dims=data["room_dims"].astype(float), drr_db=data["drr_db"].astype(float),
-                       sample_rate=int(data["sample_rate"]))
+        data = read_bank(path, ("rir", "rt60_s", "room_dims", "drr_db", "sample_rate"), "room bank")
+        bank = cls(rir=data["rir"].astype(np.float32), rt60_s=data["rt60_s"].astype(float),
+                   room_dims=data["room_dims"].astype(float), drr_db=data["drr_db"].astype(float),
+                   sample_rate=int(data["sample_rate"]))
         if bank.rir.ndim != 3 or bank.rir.shape[2] != 2 or len(bank.rt60_s) != len(bank.rir):
             raise ValueError(
                 f"room bank {path}: rir must be (R, taps, 2) matching rt60_s, got {bank.rir.shape}")
