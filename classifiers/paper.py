@@ -33,6 +33,7 @@ import json
 import math
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +41,7 @@ import torch
 from tqdm import tqdm
 
 from nico_shake_env.dataset import GRAMS, Target, recorded_sim_version
+from nico_shake_env.parallel import EXECUTORS, ordered_map
 
 from .checkpoint import load_checkpoint, load_network, save_checkpoint
 from .clips import featurize
@@ -49,7 +51,8 @@ from .networks import PaperNet
 from .splits import split_by_handover
 from .train_paper import predict_paper, train_paper
 
-__all__ = ["NOISE_GAINS", "SPLITS", "TASKS", "choose_tasks", "group_mae", "main", "make_split", "split_sizes"]
+__all__ = ["NOISE_GAINS", "SPLITS", "TASKS", "SplitData", "choose_tasks", "group_mae", "main", "make_split",
+           "run_split", "split_sizes"]
 
 NOISE_GAINS = tuple(round(0.05 * i, 2) for i in range(7))  # 0 ... 0.3
 PAPER_TOTAL, PAPER_TEST = 1080, 80
@@ -276,6 +279,63 @@ def _load_init(path: Path, data: LoadedData) -> tuple[PaperNet, FeatureSettings]
     return model, payload["features"]
 
 
+@dataclass(frozen=True)
+class SplitData:
+    """What every split of one run shares: the features, labels and settings (sent once per split)."""
+
+    tasks: tuple[str, ...]
+    f_mat: list | None
+    f_wgt: list | None
+    mat_y: np.ndarray
+    w_y: np.ndarray
+    n_cls: int
+    init: PaperNet | None
+    max_epochs: int
+    seed: int
+    gains: tuple[float, ...]
+    clips: list | None  # for mixing noise into the test clips (the noise sweep)
+    fs_mat: FeatureSettings
+    fs_wgt: FeatureSettings
+
+
+def run_split(job: tuple) -> dict:
+    """Train and test the nets of one split: ``job`` = (SplitData, split index, train, val, test indices, log).
+
+    Returns ``{"seconds", "noise": {gain: (accuracy, MAE)}, "pred" (test predictions or None), "pred_weight",
+    "material_net"}``; the same whichever process or node runs it.
+    """
+    d, s, tr, va, te, log = job
+    torch.set_num_threads(1)
+    t0 = time.perf_counter()
+    va = va if len(va) else tr  # no hand-over left for validation: early stopping watches the training clips
+    mat_model = w_model = None
+    if "material" in d.tasks:
+        mat_model, _ = train_paper([d.f_mat[i] for i in tr], d.mat_y[tr], [d.f_mat[i] for i in va], d.mat_y[va],
+                                   task="material", n_classes=d.n_cls, init=d.init, max_epochs=d.max_epochs,
+                                   seed=d.seed + s, log=log)
+    wtr, wva, wte = (np.array([i for i in ix if np.isfinite(d.w_y[i])], dtype=int) for ix in (tr, va, te))
+    if "weight" in d.tasks and len(wtr) and len(wva):
+        w_model, _ = train_paper([d.f_wgt[i] for i in wtr], d.w_y[wtr], [d.f_wgt[i] for i in wva], d.w_y[wva],
+                                 task="weight", max_epochs=d.max_epochs, seed=d.seed + s, log=log)
+    seconds = time.perf_counter() - t0
+    noise, preds = {}, {}
+    for g in d.gains:
+        test_clips = _mixed(d.clips, te, g, seed=d.seed * 1000 + s) if g else None
+        a = m = float("nan")
+        if mat_model is not None:
+            preds[g] = predict_paper(mat_model, featurize(test_clips, d.fs_mat) if g else [d.f_mat[i] for i in te]
+                                     ).argmax(1)
+            a = float((preds[g] == d.mat_y[te]).mean())
+        if w_model is not None and len(wte):
+            test_w = [c for c, k in zip(test_clips, np.isfinite(d.w_y[te]), strict=True) if k] if g else None
+            pw = predict_paper(w_model, featurize(test_w, d.fs_wgt) if g else [d.f_wgt[i] for i in wte])
+            preds[("weight", g)] = pw
+            m = float(np.abs(pw - d.w_y[wte]).mean())
+        noise[g] = (a, m)
+    return {"seconds": seconds, "noise": noise, "pred": preds.get(0.0), "pred_weight": preds.get(("weight", 0.0)),
+            "material_net": mat_model if s == 0 else None}
+
+
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(prog="python -m classifiers.paper", description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, required=True, help="dataset folder (nico_shake_env.dataset)")
@@ -297,7 +357,11 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--level", action="store_true", help="append the pre-normalisation level channel")
     ap.add_argument("--channels", choices=("mix", "both"), default="mix")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--threads", type=int, default=1, help="torch threads of this process (a split uses 1)")
+    ap.add_argument("--workers", type=int, default=1, help="splits trained at once")
+    ap.add_argument("--executor", choices=EXECUTORS, default="local",
+                    help="local processes, or Ray tasks (pip install 'nico-shake[scale]')")
+    ap.add_argument("--ray-address", default=None, help="a running Ray cluster (default: start Ray here)")
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
     if args.test_takes is not None and args.split != "take":
@@ -326,73 +390,57 @@ def main(argv: list[str] | None = None) -> dict:
     groups = np.array([c.group for c in clips])
     tpe = _run_tpe(args, data, out, log) if args.tpe else None
 
-    rng = np.random.default_rng(args.seed)
-    conf_counts = np.zeros((n_cls, n_cls))
-    acc, mae, gmae, base, seconds, sizes = [], [], [], [], [], []
-    per_class: dict[str, list[float]] = {m: [] for m in labels}
-    per_mat_mae: dict[str, list[float]] = {m: [] for m in labels}
-    noise = {g: {"accuracy": [], "mae": []} for g in NOISE_GAINS}
     if args.split == "recording":
         args.splits = len(set(groups))
     elif args.split == "take" and test_takes is None:
         args.splits = len(set(data.takes))
-    bar = tqdm(range(args.splits), desc="splits", unit="split", disable=args.quiet)
-    for s in bar:
-        t0 = time.perf_counter()
-        try:
-            tr, va, te = make_split(data, args.split, rng, fold=s, test_takes=test_takes)
-        except ValueError as e:
-            raise SystemExit(f"{args.data}: {e}") from None
-        sizes.append({"train": len(tr), "val": len(va), "test": len(te)})
-        if s == 0:
-            log(f"split sizes: {len(tr)} train, {len(va)} validation, {len(te)} test clips")
+    try:  # every split's generator from (seed, split index): a split is the same whoever runs it
+        splits = [make_split(data, args.split, np.random.default_rng([args.seed, s]), fold=s, test_takes=test_takes)
+                  for s in range(args.splits)]
+    except ValueError as e:
+        raise SystemExit(f"{args.data}: {e}") from None
+    sizes = [{"train": len(tr), "val": len(va), "test": len(te)} for tr, va, te in splits]
+    log(f"split sizes: {sizes[0]['train']} train, {sizes[0]['val']} validation, {sizes[0]['test']} test clips")
+    shared = SplitData(tasks, f_mat, f_wgt, mat_y, w_y, n_cls, init, args.max_epochs, args.seed,
+                       NOISE_GAINS if args.noise_sweep else (0.0,), clips if args.noise_sweep else None, fs_mat, fs_wgt)
+    bar = tqdm(total=args.splits, desc="splits", unit="split", disable=args.quiet)
+    in_process = args.executor == "local" and args.workers <= 1  # only then can a split show its epochs here
+    jobs = [(shared, s, *split, bar.set_postfix_str if in_process else None) for s, split in enumerate(splits)]
+    conf_counts = np.zeros((n_cls, n_cls))
+    acc, mae, gmae, base, seconds = [], [], [], [], []
+    per_class: dict[str, list[float]] = {m: [] for m in labels}
+    per_mat_mae: dict[str, list[float]] = {m: [] for m in labels}
+    noise = {g: {"accuracy": [], "mae": []} for g in NOISE_GAINS}
+    runs = ordered_map(run_split, jobs, workers=args.workers, executor=args.executor, address=args.ray_address)
+    for s, ((tr, va, te), r) in enumerate(zip(splits, runs, strict=True)):
+        bar.update()
         if len(va) == 0:
-            log(f"split {s}: no hand-over left for validation; early stopping watches the training clips")
-            va = tr
-        mat_model = w_model = None
-        if "material" in tasks:
-            mat_model, _ = train_paper([f_mat[i] for i in tr], mat_y[tr], [f_mat[i] for i in va], mat_y[va],
-                                       task="material", n_classes=n_cls, init=init, max_epochs=args.max_epochs,
-                                       seed=args.seed + s, log=bar.set_postfix_str)
-            if s == 0 and args.save_material:
-                save_checkpoint(out / "material_net.pt", mat_model, fs_mat, labels, data_sha256=data.manifest_sha256,
-                                sim=recorded_sim_version(data.info), metrics={"split_sizes": sizes[0]})
-        wtr, wva, wte = (np.array([i for i in ix if np.isfinite(w_y[i])], dtype=int) for ix in (tr, va, te))
-        if "weight" in tasks and len(wtr) and len(wva):
-            w_model, _ = train_paper([f_wgt[i] for i in wtr], w_y[wtr], [f_wgt[i] for i in wva], w_y[wva],
-                                     task="weight", max_epochs=args.max_epochs, seed=args.seed + s,
-                                     log=bar.set_postfix_str)
-        seconds.append(time.perf_counter() - t0)
-        for g in NOISE_GAINS if args.noise_sweep else (0.0,):
-            test_clips = _mixed(clips, te, g, seed=args.seed * 1000 + s)
-            a = m = float("nan")
-            if mat_model is not None:
-                pred = predict_paper(mat_model, featurize(test_clips, fs_mat) if g else [f_mat[i] for i in te]
-                                     ).argmax(1)
-                a = float((pred == mat_y[te]).mean())
-            if w_model is not None and len(wte):
-                test_w = [c for c, k in zip(test_clips, np.isfinite(w_y[te]), strict=True) if k]
-                pw = predict_paper(w_model, featurize(test_w, fs_wgt) if g else [f_wgt[i] for i in wte])
-                m = float(np.abs(pw - w_y[wte]).mean())
+            log(f"split {s}: no hand-over left for validation; early stopping watched the training clips")
+        if s == 0 and args.save_material and r["material_net"] is not None:
+            save_checkpoint(out / "material_net.pt", r["material_net"], fs_mat, labels,
+                            data_sha256=data.manifest_sha256, sim=recorded_sim_version(data.info),
+                            metrics={"split_sizes": sizes[0]})
+        seconds.append(r["seconds"])
+        for g, (a, m) in r["noise"].items():
             noise[g]["accuracy"].append(a)
             noise[g]["mae"].append(m)
-            if g == 0.0:
-                acc.append(a)
-                mae.append(m)
-                if mat_model is not None:
-                    np.add.at(conf_counts, (mat_y[te], pred), 1)
-                    for k, name in enumerate(labels):
-                        sel = mat_y[te] == k
-                        per_class[name].append(float((pred[sel] == k).mean()) if sel.any() else float("nan"))
-                if w_model is not None and len(wte):
-                    gmae.append(group_mae(pw, w_y[wte], groups[wte]))
-                    base.append(float(np.abs(w_y[wte] - w_y[wtr].mean()).mean()))
-                    for k, name in enumerate(labels):
-                        sel = mat_y[wte] == k
-                        per_mat_mae[name].append(float(np.abs(pw[sel] - w_y[wte][sel]).mean()) if sel.any()
-                                                 else float("nan"))
-        figures = [f"accuracy {acc[-1]:.3f}"] if mat_model is not None else []
-        figures += [f"{target.name} MAE {mae[-1]:.3g} {target.unit}"] if w_model is not None else []
+        acc.append(r["noise"][0.0][0])
+        mae.append(r["noise"][0.0][1])
+        pred, pw = r["pred"], r["pred_weight"]
+        wtr, wte = (np.array([i for i in ix if np.isfinite(w_y[i])], dtype=int) for ix in (tr, te))
+        if pred is not None:
+            np.add.at(conf_counts, (mat_y[te], pred), 1)
+            for k, name in enumerate(labels):
+                sel = mat_y[te] == k
+                per_class[name].append(float((pred[sel] == k).mean()) if sel.any() else float("nan"))
+        if pw is not None:
+            gmae.append(group_mae(pw, w_y[wte], groups[wte]))
+            base.append(float(np.abs(w_y[wte] - w_y[wtr].mean()).mean()))
+            for k, name in enumerate(labels):
+                sel = mat_y[wte] == k
+                per_mat_mae[name].append(float(np.abs(pw[sel] - w_y[wte][sel]).mean()) if sel.any() else float("nan"))
+        figures = [f"accuracy {acc[-1]:.3f}"] if pred is not None else []
+        figures += [f"{target.name} MAE {mae[-1]:.3g} {target.unit}"] if pw is not None else []
         log(f"split {s + 1}/{args.splits}: {', '.join(figures)} ({seconds[-1]:.0f} s)")
     bar.close()
 
