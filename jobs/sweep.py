@@ -65,6 +65,8 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--seeds", type=int, default=5, help="training seeds (default: %(default)s)")
     parser.add_argument("--data-seeds", type=int, default=2, help="benchmark data seeds (default: %(default)s)")
     parser.add_argument("--costs", default=f"{TASK_COST:g},0.1,0.2", help="shaking costs to train at (Pareto plot)")
+    parser.add_argument("--cost-seeds", type=int, default=2,
+                        help="training seeds at the costs other than the task's (default: %(default)s)")
     parser.add_argument("--timesteps", type=int, default=None, help="default: n_timesteps of the hyperparams")
     parser.add_argument("--episodes-per-handover", type=int, default=4)
     parser.add_argument("--workers", type=int, default=2, help="agents trained at once, one CPU each")
@@ -87,11 +89,11 @@ def main(argv: list[str] | None = None) -> dict:
     if "cost_per_second" in extra:
         parser.error("--env-kwargs: the costs are --costs; the task's is the env's default")
     agent_data = args.agent_data or ensure_dataset(AGENT, args.data_root)
+    jobs = [(seed, cost, args.out / f"cost{cost:g}" / f"seed{seed}", agent_data, args.timesteps, extra)
+            for cost in costs for seed in range(args.seeds if cost == TASK_COST else min(args.seeds, args.cost_seeds))]
+    paths = list(ordered_map(_train, jobs, workers=args.workers, executor=args.executor, address=args.ray_address))
     datas = ([Path(p) for p in args.benchmark_data.split(",")] if args.benchmark_data else
              [ensure_dataset(benchmark_data(k), args.data_root) for k in range(args.data_seeds)])
-    jobs = [(seed, cost, args.out / f"cost{cost:g}" / f"seed{seed}", agent_data, args.timesteps, extra)
-            for cost in costs for seed in range(args.seeds)]
-    paths = list(ordered_map(_train, jobs, workers=args.workers, executor=args.executor, address=args.ray_address))
     models = {f"learned@cost{cost:g}/seed{seed}": path for (seed, cost, *_), path in zip(jobs, paths, strict=True)}
     task = {"env_id": f"nico_shake_env:{ENV_ID}", **{k: v for k, v in extra.items() if k != "capsules"},
             "cost_per_second": TASK_COST}
