@@ -385,5 +385,5 @@ def test_the_recorder_records_a_dry_run_session_into_a_dataset(known_wav, tmp_pa
     assert [r.clip_id for r in ds.rows] == ["rice-1_h0_s00", "rice-1_h0_s01"]
     assert ds.info["backend"] == "nico" and ds.info["backend_settings"]["dummy_io"] is True
     assert ds.audio(1).shape == (30000, 2)
-    with pytest.raises(ValueError, match="one worker"):
+    with pytest.raises(ValueError, match="one local worker"):
         record(tmp_path / "x", backend="nico", workers=2, backend_options=options)
