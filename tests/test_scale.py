@@ -72,3 +72,22 @@ def test_training_seeds_on_ray_give_the_local_sweep(local_ray, tmp_path):
     assert [(r["seed"], r["mean_return"], r["accuracy"]) for r in on_ray["runs"]] == \
            [(r["seed"], r["mean_return"], r["accuracy"]) for r in local["runs"]]
     assert on_ray["summary"]["runs"] == 2
+
+
+def test_two_paper_splits_on_ray_equal_the_local_run(local_ray, tmp_path):
+    import json
+
+    from classifiers.paper import main as paper_main
+
+    record(tmp_path / "paper", protocol="paper", capsules=["coins-1", "rice-1", "sand-1"], shakes=4, handovers=2,
+           seed=3, progress=False)
+    common = ["--data", str(tmp_path / "paper"), "--splits", "2", "--max-epochs", "2", "--quiet"]
+    paper_main([*common, "--out", str(tmp_path / "local")])
+    paper_main([*common, "--out", str(tmp_path / "ray"), "--workers", "2", "--executor", "ray"])
+
+    def figures(name):
+        res = json.loads((tmp_path / name / "results.json").read_text())
+        return (res["split_sizes_per_split"], res["material"]["accuracy_per_split"],
+                res["material"]["confusion_counts"], res["weight"]["mae_g_per_split"])
+
+    assert figures("ray") == figures("local")
