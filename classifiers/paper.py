@@ -22,7 +22,8 @@ averaged, both in the target's unit, and ``weight.mae_g`` when that is grams), `
 ``table2_weight.{md,csv}``, ``confusion.png``; with ``--save-material`` the first split's material net as
 ``material_net.pt``; with ``--noise-sweep`` also ``noise_sweep.{md,csv,png}`` (test clips mixed with
 external noise at gain g = 0 ... 0.3 as the paper's Fig. 4); with ``--tpe N`` an Optuna TPE search over the
-paper's space, resumable from ``tpe.sqlite3``, written to ``tpe.json``.
+paper's space (:mod:`classifiers.tpe`; ``--workers`` trials at once), resumable from ``tpe.journal``, written to
+``tpe.json``.
 """
 
 from __future__ import annotations
@@ -49,6 +50,7 @@ from .data import LoadedData, load_clips
 from .features import FeatureSettings
 from .networks import PaperNet
 from .splits import split_by_handover
+from .tpe import run_tpe
 from .train_paper import predict_paper, train_paper
 
 __all__ = ["NOISE_GAINS", "SPLITS", "TASKS", "SplitData", "choose_tasks", "group_mae", "main", "make_split",
@@ -201,49 +203,6 @@ def _plot_noise(path: Path, gains, acc, mae, target: Target) -> None:
     plt.close(fig)
 
 
-def _run_tpe(args, data: LoadedData, out: Path, log) -> dict:
-    import optuna
-
-    rng = np.random.default_rng(args.seed)
-    tr, va, _ = make_split(data, args.split, rng)
-    cache: dict = {}
-
-    def objective(trial) -> float:
-        cell = trial.suggest_categorical("cell", ["gru", "lstm", "rnn"])
-        h1 = trial.suggest_int("hidden1", 300, 700)
-        h2 = trial.suggest_int("hidden2", 50, 100)
-        n_mfcc = trial.suggest_int("n_mfcc", 13, 40)
-        window = trial.suggest_categorical("window_s", [0.02, 0.025, 0.03, 0.04, 0.05])
-        fs = FeatureSettings(sample_rate=data.sample_rate, window_s=window, hop_s=window / 2, n_mfcc=n_mfcc,
-                             level=args.level, channels=args.channels)
-        if fs not in cache:
-            cache.clear()
-            cache[fs] = featurize(data.clips, fs)
-        feats = cache[fs]
-        task = args.tpe_task
-        y = [c.material if task == "material" else c.weight_g for c in data.clips]
-        use_tr = [i for i in tr if task == "material" or np.isfinite(y[i])]
-        use_va = [i for i in va if task == "material" or np.isfinite(y[i])]
-        model, hist = train_paper([feats[i] for i in use_tr], [y[i] for i in use_tr], [feats[i] for i in use_va],
-                                  [y[i] for i in use_va], task=task, hidden=(h1, h2), cell=cell,
-                                  n_classes=len(data.labels), max_epochs=args.max_epochs, seed=args.seed)
-        return min(h["val_loss"] for h in hist)
-
-    storage = f"sqlite:///{(out / 'tpe.sqlite3').resolve()}"
-    study = optuna.create_study(study_name=f"paper-{args.tpe_task}-{args.split}", storage=storage,
-                                load_if_exists=True, direction="minimize",
-                                sampler=optuna.samplers.TPESampler(seed=args.seed))
-    done = len([t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE])
-    if args.tpe - done > 0:
-        optuna.logging.set_verbosity(optuna.logging.WARNING)
-        study.optimize(objective, n_trials=args.tpe - done)
-    best = {"task": args.tpe_task, "trials": len(study.trials), "best_value": study.best_value,
-            "best_params": study.best_params, "storage": storage}
-    (out / "tpe.json").write_text(json.dumps(best, indent=2) + "\n")
-    log(f"TPE best {best['best_params']} (val loss {best['best_value']:.4f}, {best['trials']} trials)")
-    return best
-
-
 def choose_tasks(task: str | None, data: LoadedData) -> tuple[str, ...]:
     """The nets to train: ``task`` ("material", "weight" or "both"), by default every one the data supports
     (material: two or more materials present; weight: a known target). Raises ``ValueError`` naming what is
@@ -351,14 +310,15 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--init", type=Path, default=None, help="a material net (--save-material) to start from")
     ap.add_argument("--save-material", action="store_true", help="write the first split's material net")
     ap.add_argument("--noise-sweep", action="store_true")
-    ap.add_argument("--tpe", type=int, default=0, metavar="N", help="TPE trials (resumable; 0: no search)")
+    ap.add_argument("--tpe", type=int, default=0, metavar="N",
+                    help="TPE trials, --workers at once (resumable; 0: no search)")
     ap.add_argument("--tpe-task", choices=("material", "weight"), default="material")
     ap.add_argument("--max-epochs", type=int, default=50, help="(default %(default)s)")
     ap.add_argument("--level", action="store_true", help="append the pre-normalisation level channel")
     ap.add_argument("--channels", choices=("mix", "both"), default="mix")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=1, help="torch threads of this process (a split uses 1)")
-    ap.add_argument("--workers", type=int, default=1, help="splits trained at once")
+    ap.add_argument("--workers", type=int, default=1, help="splits (or TPE trials) trained at once")
     ap.add_argument("--executor", choices=EXECUTORS, default="local",
                     help="local processes, or Ray tasks (pip install 'nico-shake[scale]')")
     ap.add_argument("--ray-address", default=None, help="a running Ray cluster (default: start Ray here)")
@@ -388,7 +348,15 @@ def main(argv: list[str] | None = None) -> dict:
     mat_y = np.array([c.material for c in clips])
     w_y = np.array([c.weight_g for c in clips], dtype=float)
     groups = np.array([c.group for c in clips])
-    tpe = _run_tpe(args, data, out, log) if args.tpe else None
+    tpe = None
+    if args.tpe:
+        tr, va, _ = make_split(data, args.split, np.random.default_rng(args.seed))
+        tpe = run_tpe(clips, tr, va, n_trials=args.tpe, out=out, study_name=f"paper-{args.tpe_task}-{args.split}",
+                      workers=args.workers, executor=args.executor, address=args.ray_address, n_classes=n_cls,
+                      sample_rate=data.sample_rate, task=args.tpe_task, level=args.level, channels=args.channels,
+                      max_epochs=args.max_epochs, seed=args.seed)
+        log(f"TPE best {tpe['best_params']} (val loss {tpe['best_value']:.4f}, {tpe['trials']} trials, "
+            f"{tpe['workers']} at once, {tpe['seconds']:.0f} s)")
 
     if args.split == "recording":
         args.splits = len(set(groups))

@@ -280,6 +280,27 @@ def test_paper_command_on_tiny_dataset(sim_clips, tmp_path):
         assert (out / name).is_file(), name
 
 
+def test_tpe_trials_share_one_study_across_workers_and_resume(sim_clips, tmp_path):
+    from classifiers.tpe import run_tpe
+
+    idx = np.arange(len(sim_clips))
+    train, val = idx[idx % 6 != 0], idx[idx % 6 == 0]
+    settings = dict(n_classes=len(MATERIALS), sample_rate=48_000, task="material", level=False, channels="mix",
+                    max_epochs=1, seed=0)
+
+    def search(out, n, workers):
+        out.mkdir(exist_ok=True)
+        return run_tpe(sim_clips, train, val, n_trials=n, out=out, study_name="s", workers=workers, **settings)
+
+    two = search(tmp_path / "two", 3, workers=2)
+    assert two["workers"] == 2 and 3 <= two["trials"] <= 4 and sum(two["trials_per_worker"]) == two["trials"]
+    assert two["best_value"] == min(two["values"]) and json.loads((tmp_path / "two" / "tpe.json").read_text()) == two
+    again = search(tmp_path / "two", 3, workers=2)  # resumed from the journal: nothing left to run
+    assert again["trials_per_worker"] == [0, 0] and again["values"] == two["values"]
+    # one worker is the sequential search: the same seed gives the same trials
+    assert search(tmp_path / "a", 2, workers=1)["values"] == search(tmp_path / "b", 2, workers=1)["values"]
+
+
 def test_split_by_handover_holds_out_one_handover_of_each_capsule_that_has_two():
     groups = ["a/h0"] * 3 + ["a/h1"] * 3 + ["b/h0"] * 2 + ["c/h0", "c/h1", "c/h2"]
     capsules = [g.split("/")[0] for g in groups]

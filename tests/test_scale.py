@@ -8,6 +8,7 @@ import os
 import threading
 import time
 
+import numpy as np
 import pytest
 
 ray = pytest.importorskip("ray", reason="Ray is not installed: pip install 'nico-shake[scale]'")
@@ -91,3 +92,17 @@ def test_two_paper_splits_on_ray_equal_the_local_run(local_ray, tmp_path):
                 res["material"]["confusion_counts"], res["weight"]["mae_g_per_split"])
 
     assert figures("ray") == figures("local")
+
+
+def test_tpe_trials_on_ray_fill_one_shared_study(local_ray, tmp_path):
+    from simclips import make_sim_clips
+
+    from classifiers.tpe import run_tpe
+    from nico_shake_env.capsules import MATERIALS
+
+    clips = make_sim_clips(["coins-1", "rice-1"], handovers=2, shakes=3, seed=1)
+    idx = np.arange(len(clips))
+    res = run_tpe(clips, idx[idx % 3 != 0], idx[idx % 3 == 0], n_trials=2, out=tmp_path, study_name="s", workers=2,
+                  executor="ray", n_classes=len(MATERIALS), sample_rate=48_000, task="material", level=False,
+                  channels="mix", max_epochs=1, seed=0)
+    assert res["executor"] == "ray" and 2 <= res["trials"] <= 3 and sum(res["trials_per_worker"]) == res["trials"]
