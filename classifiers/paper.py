@@ -15,8 +15,8 @@ capsule's last); ``recording`` leave one recording (group) out, one split per gr
 are printed and stored. ``--init PT`` starts the material net from a saved material net (``--save-material``
 of a run on simulated data): its recurrent layers kept, a fresh head for the dataset's labels.
 
-Writes to ``--out``: ``results.json`` (accuracy and target MAE per split with 95% intervals, per class and
-per material; the confusion matrix over all splits as row shares and as test-clip counts; for the weight
+Writes to ``--out``: ``results.json`` (accuracy and target MAE per split with 95% intervals, per class with
+intervals and per material; the confusion matrix over all splits as row shares and as test-clip counts; for the weight
 task ``weight.unit``, ``weight.mae`` per clip and ``weight.group_mae`` per recording, its clips' predictions
 averaged, both in the target's unit, and ``weight.mae_g`` when that is grams), ``table1_confusion.{md,csv}``,
 ``table2_weight.{md,csv}``, ``confusion.png``; with ``--save-material`` the first split's material net as
@@ -426,6 +426,7 @@ def main(argv: list[str] | None = None) -> dict:
         results["material"] = {
             "accuracy": _summary(acc)["mean"], "accuracy_ci95": _ci95(acc), "accuracy_per_split": acc,
             "per_class_accuracy": {m: _summary(v)["mean"] for m, v in per_class.items()},
+            "per_class_accuracy_ci95": {m: _ci95(v) for m, v in per_class.items()},
             "confusion": conf.tolist(), "confusion_counts": conf_counts.astype(int).tolist()}
         _write_table(out / "table1_confusion", ["true \\ predicted", *[labels[j] for j in present]],
                      [[labels[i], *[float(conf[i, j]) for j in present]] for i in present],

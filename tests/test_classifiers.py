@@ -269,6 +269,9 @@ def test_paper_command_on_tiny_dataset(sim_clips, tmp_path):
     np.testing.assert_allclose(shares.sum(1), tested.astype(float))
     np.testing.assert_allclose(shares[tested], counts[tested] / counts[tested].sum(1, keepdims=True))
     assert [material["per_class_accuracy"][m] is not None for m in MATERIALS] == tested.tolist()
+    for m in MATERIALS:  # an interval over the 2 splits wherever both tested the class
+        lo, hi = material["per_class_accuracy_ci95"][m]
+        assert lo is None or lo <= material["per_class_accuracy"][m] <= hi
     present = [MATERIALS[k] for k in sorted({c.material for c in sim_clips})]
     table1 = list(csv.reader((out / "table1_confusion.csv").read_text().splitlines()))
     assert table1[0] == ["true \\ predicted", *present] and [r[0] for r in table1[1:]] == present
