@@ -48,7 +48,7 @@ from .plots import benchmark_plots
 from .stats import paired_bootstrap
 
 __all__ = ["THRESHOLDS", "agent_env_kwargs", "choose_rules", "main", "measure", "paired", "play", "report", "rules",
-           "summarise", "verdict", "write"]
+           "movement_headroom", "summarise", "verdict", "write"]
 
 THRESHOLDS = (0.5, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99)
 
@@ -150,6 +150,25 @@ def verdict(rows: dict, paired_rows: dict, best_rule: str) -> dict:
             "paired_interval_above_0": lo > 0, "holds": bool(above_all and lo > 0)}
 
 
+def movement_headroom(rows: dict) -> dict[str, dict]:
+    """What choosing the movement could add, per shake count n of the fixed rules: ``best_movement``, the
+    accuracy of the best single movement, and ``material_oracle``, that of shaking every material at its own
+    best movement (the mean over materials of each one's best per-material accuracy). The oracle knows the
+    answer, so its gap over the best movement bounds what an adaptive policy can gain in accuracy by shaking n
+    times; it is measured on the rows given, not used to choose anything."""
+    by_n: dict[str, list[dict]] = {}
+    for name, row in rows.items():
+        if row["kind"] == "fixed":
+            by_n.setdefault(name.split("@")[0].removeprefix("fixed-"), []).append(row["per_material_accuracy"])
+    out = {}
+    for n, tables in sorted(by_n.items(), key=lambda kv: int(kv[0])):
+        materials = list(tables[0])
+        best = max(float(np.mean(list(t.values()))) for t in tables)
+        oracle = float(np.mean([max(t[m] for t in tables) for m in materials]))
+        out[n] = {"best_movement": best, "material_oracle": oracle, "gap": oracle - best}
+    return out
+
+
 def markdown(result: dict) -> str:
     lines = ["| policy | kind | accuracy | 95 % CI | weight MAE (g) | mean shakes | mean seconds | mean return |",
              "|---|---|---|---|---|---|---|---|"]
@@ -164,6 +183,11 @@ def markdown(result: dict) -> str:
             (rl, rh), (al, ah) = d["return_diff_ci95"], d["accuracy_diff_ci95"]
             lines.append(f"| {name} | {d['return_diff']:+.3f} | [{rl:+.3f}, {rh:+.3f}] | {d['accuracy_diff']:+.3f} | "
                          f"[{al:+.3f}, {ah:+.3f}] |")
+    if result.get("movement_headroom"):
+        lines += ["", "What choosing the movement could add (fixed n shakes; the oracle shakes each material at its "
+                  "own best movement):", "", "| n | best movement | material oracle | gap |", "|---|---|---|---|"]
+        lines += [f"| {n} | {h['best_movement']:.3f} | {h['material_oracle']:.3f} | {h['gap']:+.3f} |"
+                  for n, h in result["movement_headroom"].items()]
     if result.get("verdict"):
         lines += ["", "Verdict: " + ", ".join(f"{k} = {v:.3f}" if isinstance(v, float) else f"{k} = {v}"
                                               for k, v in result["verdict"].items())]
@@ -253,7 +277,8 @@ def report(rows: dict, runs: dict, plan, best_rule: dict, *, learned: str | None
     kept_runs = {n: runs[n] for n in kept}
     if learned is not None:
         kept["learned"], kept_runs["learned"] = kept.pop(learned), kept_runs.pop(learned)
-    result = {"policies": kept, "schedule": [list(p) for p in plan], **context, "best_rule": best_rule}
+    result = {"policies": kept, "schedule": [list(p) for p in plan], **context, "best_rule": best_rule,
+              "movement_headroom": movement_headroom(kept)}
     if learned is not None:
         result["paired"] = paired(kept_runs)
         result["verdict"] = verdict(kept, result["paired"], best_rule["name"])

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import nico_shake_env  # noqa: F401
-from jobs.benchmark import THRESHOLDS, paired
+from jobs.benchmark import THRESHOLDS, movement_headroom, paired
 from jobs.benchmark import main as evaluate_main
 from jobs.stats import iqm, paired_bootstrap, seed_summary
 from jobs.train import main as train_main
@@ -112,6 +112,18 @@ def test_paired_bootstrap_recovers_a_known_difference():
     assert iqm([0, 1, 2, 3, 100, 4, 5, 6]) == pytest.approx(3.5)
     summary = seed_summary([0.4, 0.5, 0.45, 0.42, 0.48])
     assert summary["mean_ci95"][0] <= summary["mean"] <= summary["mean_ci95"][1] and summary["n"] == 5
+
+
+def test_movement_headroom_is_the_gap_to_shaking_each_material_at_its_own_best_movement():
+    def row(kind, sand, sugar):
+        return {"kind": kind, "per_material_accuracy": {"sand": sand, "sugar": sugar}}
+
+    rows = {"fixed-1@0deg-1Hz": row("fixed", 0.8, 0.2), "fixed-1@90deg-1Hz": row("fixed", 0.4, 0.8),
+            "fixed-2@0deg-1Hz": row("fixed", 0.9, 0.5), "threshold-0.9@0deg-1Hz": row("threshold", 1.0, 1.0)}
+    head = movement_headroom(rows)
+    assert list(head) == ["1", "2"]  # only the fixed rules, by shake count
+    assert head["1"] == pytest.approx({"best_movement": 0.6, "material_oracle": 0.8, "gap": 0.2})
+    assert head["2"]["gap"] == 0  # one movement: nothing to choose
 
 
 def test_paired_refuses_policies_that_played_other_episodes():
