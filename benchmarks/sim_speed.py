@@ -4,10 +4,12 @@ For each material (sample 2): a first hand-over that is not timed (it compiles t
 every movement of the env's grid (angles x frequencies, count 1, the wrist tilting between angles as the env
 would), then a second, timed hand-over, as an episode starts with one. Times are CPU seconds of this process
 (``time.process_time``, so other jobs on the machine do not count); wall seconds are printed next to them.
-With ``--headroom`` it also counts the shakes that reach full scale (|x| >= 1) over every capsule at every
+With ``--physics-stages`` it splits one MuJoCo step into MuJoCo's own stages (its timers, read through a
+Python clock callback that adds about a microsecond per stage, so the shares are approximate). With
+``--headroom`` it also counts the shakes that reach full scale (|x| >= 1) over every capsule at every
 movement of the grid (one hand-over per capsule), the goal being at most 1 %.
 
-    OMP_NUM_THREADS=1 python benchmarks/sim_speed.py [--repeats 1] [--headroom]
+    OMP_NUM_THREADS=1 python benchmarks/sim_speed.py [--repeats 1] [--physics-stages] [--headroom]
 """
 
 from __future__ import annotations
@@ -79,6 +81,59 @@ def speed(repeats: int = 1, seed: int = 0) -> dict:
                                                            per_move.items()}}
 
 
+PHYSICS_STAGES = {"collision, broad phase": "COL_BROAD", "collision, narrow phase": "COL_NARROW",
+                  "constraint solver": "CONSTRAINT", "kinematics, inertia, constraint making": None}
+
+
+def physics_stages(seed: int = 0) -> dict[str, float]:
+    """Microseconds per MuJoCo step by stage, over one shake of every capsule at every grid movement, stepped one
+    ``mj_step`` at a time (the same steps ``mujoco.rollout`` takes)."""
+    import time
+
+    import mujoco
+
+    from nico_shake_env.physics.scene import build_scene
+    from nico_shake_env.physics.shaker import Shaker
+    from nico_shake_env.physics.trajectory import plan_shakes
+
+    timer = {k: int(getattr(mujoco.mjtTimer, f"mjTIMER_{v}")) for k, v in PHYSICS_STAGES.items() if v}
+    step_t, pos_t = int(mujoco.mjtTimer.mjTIMER_STEP), int(mujoco.mjtTimer.mjTIMER_POSITION)
+    spent = dict.fromkeys([*PHYSICS_STAGES, "step"], 0.0)
+    contacts = steps = 0
+    mujoco.set_mjcb_time(lambda: time.perf_counter() * 1e6)
+    try:
+        for i, capsule in enumerate(CAPSULES):
+            scene = build_scene(capsule)
+            shaker, rng = Shaker(scene), np.random.default_rng([seed, i])
+            shaker.handover(rng)
+            m, d = scene.model, shaker.data
+            for angle, freq in GRID:
+                plan = plan_shakes(ShakeCommand(angle, freq, 1), wrist_now_rad=shaker.wrist_rad, dt=m.opt.timestep,
+                                   rng=rng)
+                d.timer.duration[:] = 0  # mj_step adds to them
+                for elbow, wrist in zip(plan.elbow, plan.wrist, strict=True):
+                    d.ctrl[:] = (elbow, wrist)
+                    mujoco.mj_step(m, d)
+                    contacts += d.ncon
+                steps += len(plan.elbow)
+                for k, i in timer.items():
+                    spent[k] += d.timer[i].duration
+                spent["kinematics, inertia, constraint making"] += (d.timer[pos_t].duration
+                                                                   - d.timer[timer["collision, broad phase"]].duration
+                                                                   - d.timer[timer["collision, narrow phase"]].duration)
+                spent["step"] += d.timer[step_t].duration
+    finally:
+        mujoco.set_mjcb_time(None)
+    per_step = {k: v / steps for k, v in spent.items()}
+    per_step["other (velocity, actuation, integration, sensors)"] = per_step["step"] - sum(
+        per_step[k] for k in PHYSICS_STAGES)
+    print(f"one MuJoCo step: {per_step['step']:.0f} us with {contacts / steps:.1f} contacts on average")
+    for k, v in per_step.items():
+        if k != "step":
+            print(f"  {k:48s} {v:6.1f} us ({100 * v / per_step['step']:4.1f} %)")
+    return per_step
+
+
 def headroom(seed: int = 0) -> float:
     """Share of shakes with any sample at full scale, over every capsule at every grid movement."""
     backend = SimBackend(seed=seed)
@@ -102,9 +157,12 @@ def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=1)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--physics-stages", action="store_true")
     parser.add_argument("--headroom", action="store_true")
     args = parser.parse_args(argv)
     out = speed(args.repeats, args.seed)
+    if args.physics_stages:
+        out["physics_us_per_step"] = physics_stages(args.seed)
     if args.headroom:
         out["clipped_share"] = headroom(args.seed)
     return out
