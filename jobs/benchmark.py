@@ -154,8 +154,9 @@ def movement_headroom(rows: dict) -> dict[str, dict]:
     """What choosing the movement could add, per shake count n of the fixed rules: ``best_movement``, the
     accuracy of the best single movement, and ``material_oracle``, that of shaking every material at its own
     best movement (the mean over materials of each one's best per-material accuracy). The oracle knows the
-    answer, so its gap over the best movement bounds what an adaptive policy can gain in accuracy by shaking n
-    times; it is measured on the rows given, not used to choose anything."""
+    answer, so its gap over the best movement is what picking one movement per fill could gain in accuracy with
+    n shakes (a policy that mixes movements may combine more); it is measured on the rows given, not used to
+    choose anything."""
     by_n: dict[str, list[dict]] = {}
     for name, row in rows.items():
         if row["kind"] == "fixed":
