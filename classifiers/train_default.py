@@ -33,6 +33,7 @@ import torch
 from nico_shake_env.dataset import recorded_sim_version
 from nico_shake_env.version import SIM_VERSION, check_same_simulator
 
+from .clips import featurize
 from .data import load_clips
 from .features import FeatureSettings
 from .report import accumulation, movement_table
@@ -76,8 +77,9 @@ def main(argv: list[str] | None = None) -> dict:
     result = train_streaming(train, val, settings, max_shakes=args.max_shakes, run_share=args.run_share,
                              n_classes=len(data.labels), init=init.model if init else None,
                              max_epochs=args.max_epochs, seed=args.seed, log=print)
-    calibration = evaluate_streaming(result.model, val, settings, ks=(1, 2, 4, 8))
-    by_movement = accuracy_by_movement(result.model, val, settings, max_shakes=args.max_shakes)
+    feats_val = featurize(val, settings)  # both reports hear the same held-out clips
+    calibration = evaluate_streaming(result.model, val, settings, ks=(1, 2, 4, 8), feats=feats_val)
+    by_movement = accuracy_by_movement(result.model, val, settings, max_shakes=args.max_shakes, feats=feats_val)
     metrics = {"calibration": calibration, "by_movement": by_movement, "accumulation": accumulation(by_movement),
                "history": result.history,
                "train_seconds": result.seconds, "train_clips": len(train), "heldout_clips": len(val),
