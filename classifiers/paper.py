@@ -326,6 +326,8 @@ def main(argv: list[str] | None = None) -> dict:
     args = ap.parse_args(argv)
     if args.test_takes is not None and args.split != "take":
         ap.error("--test-takes is for --split take")
+    if args.tpe < 0:
+        ap.error(f"--tpe must be 0 (no search) or a number of trials, got {args.tpe}")
     torch.set_num_threads(args.threads)
     log = (lambda s: None) if args.quiet else (lambda s: tqdm.write(s))
     out = args.out

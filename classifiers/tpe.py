@@ -109,6 +109,8 @@ def run_tpe(clips: list[Clip], train: np.ndarray, val: np.ndarray, *, n_trials: 
     import optuna
     from optuna.trial import TrialState
 
+    if n_trials < 1:
+        raise ValueError(f"a TPE search needs at least 1 trial, got n_trials={n_trials}")
     journal = str((out / "tpe.journal").resolve())
     optuna.create_study(study_name=study_name, storage=_storage(journal), load_if_exists=True, direction="minimize")
     tr, va = [clips[i] for i in train], [clips[i] for i in val]

@@ -300,6 +300,8 @@ def test_tpe_trials_share_one_study_across_workers_and_resume(sim_clips, tmp_pat
     assert two["best_value"] == min(two["values"]) and json.loads((tmp_path / "two" / "tpe.json").read_text()) == two
     again = search(tmp_path / "two", 3, workers=2)  # resumed from the journal: nothing left to run
     assert again["trials_per_worker"] == [0, 0] and again["values"] == two["values"]
+    with pytest.raises(ValueError, match="at least 1 trial"):
+        search(tmp_path / "none", 0, workers=1)
     # one worker is the sequential search: the same seed gives the same trials
     assert search(tmp_path / "a", 2, workers=1)["values"] == search(tmp_path / "b", 2, workers=1)["values"]
 
