@@ -122,21 +122,22 @@ MATERIAL_MODELS: dict[str, MaterialModel] = {
         mode_freqs=(9600.0, 13800.0, 18900.0), mode_t60=(0.25, 0.18, 0.12), mode_jitter=0.01, click_gain=1.0,
     ),
     # Broken bottle glass, shards ~6 x 5 x 1.5 mm, soda-lime glass 2.5 g/cm^3, E = 70 GPa (MatWeb). A shard's
-    # lowest bending mode, 0.16 h / L^2 sqrt(E / rho (1 - nu^2)) with h = 1.5 mm, L = 6 mm, is near 36 kHz: like
-    # a gravel grain of the same size and stiffness it does not ring audibly, both are heard by the brief, bright
-    # contact of a hard few-millimetre fragment (T60 35 -> 14 ms, click 0.8 -> 1.0, as gravel). What still tells
-    # them apart is the shards' flat shape (a higher, more spread band) and the fill: fewer, lighter pieces.
+    # lowest bending mode, 0.16 h / L^2 sqrt(E / rho (1 - nu^2)) with h = 1.5 mm, L = 6 mm, is near 36 kHz: it does
+    # not ring audibly. Simulator 2 still gave it tuned modes at 7.2, 11.5 and 16.5 kHz; simulator 3 has none, so a
+    # shard is heard as what it is, the brief contact click of a hard few-millimetre fragment and the shell it rings
+    # (a Hertz contact of 0.1 g on polypropylene lasts about 80 us: a click flat to about 10 kHz).
     "glass": MaterialModel(
         "glass", "box", (0.003, 0.0025, 0.00075), 2500.0 * 0.006 * 0.005 * 0.0015, 2500.0, 70e9, 0.22,
-        0.45, 0.4, mode_freqs=(7200.0, 11500.0, 16500.0), mode_t60=(0.014, 0.010, 0.008), mode_jitter=0.25,
-        click_gain=1.0,
+        0.45, 0.4, mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=1.0,
     ),
-    # Fine gravel, 4-6 mm (ISO 14688 fine gravel 2-6.3 mm), quartz 2.65 g/cm^3, E ~ 50 GPa; rock is lossy:
-    # short, dull clicks (tuned).
+    # Fine gravel, 4-6 mm (ISO 14688 fine gravel 2-6.3 mm), quartz 2.65 g/cm^3, E ~ 50 GPa. A 5 mm quartz grain's
+    # lowest elastic mode (2.65 c_s / (2 pi a), c_s ~ 4 km/s) is near 0.7 MHz, far above hearing, like a glass
+    # shard's: simulator 2's tuned modes at 6.8-15 kHz made gravel a sound of its own (1.00 within a grasp against
+    # the paper's 0.83). With none, gravel and glass are both hard fragments of 0.1-0.2 g heard by their contact
+    # clicks; what still tells them apart is the fill (gravel is heavier, its grains round and rougher).
     "gravel": MaterialModel(
         "gravel", "sphere", (0.0025,), _sphere_mass(0.005, 2650.0), 2650.0, 50e9, 0.25, 0.4, 0.6,
-        mode_freqs=(6800.0, 10500.0, 15000.0), mode_t60=(0.012, 0.009, 0.007), mode_jitter=0.25,
-        click_gain=1.0,
+        mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=1.0,
     ),
     # Dried herbs (oregano): flakes of ~1.5 mg, bulk density ~0.15 g/cm^3, soft (E ~ 0.1 GPa): many and quiet.
     # A dried leaf flake has no ringing mode of its own: it is a thin brittle membrane whose collisions crackle,

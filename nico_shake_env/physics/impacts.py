@@ -19,7 +19,7 @@ from .shaker import PhysicsLog
 __all__ = ["MIN_SPEED", "Impacts", "extract_impacts"]
 
 MIN_SPEED = 0.08  # m/s: slower onsets are a resting or rolling grain re-touching, not an audible impact
-WINDOW_S = 0.006  # three steps of 2 ms: longer than one critically damped 4 ms contact's main pulse
+WINDOW_S = 0.009  # three steps of 3 ms: longer than one critically damped 6 ms contact's main pulse
 MIN_GAP_S = 0.006  # a pair must have been apart this long for a new contact to be a new impact
 GRAVITY = 9.81
 

@@ -25,7 +25,7 @@ from ..package_data import asset_path
 __all__ = ["SCENE_XML", "Contents", "Scene", "build_scene", "plan_contents"]
 
 SCENE_XML = asset_path("nico_arm", "scene.xml")
-WALL = 0.008  # collision wall thickness (m): thicker than the real 1 mm so no grain can tunnel
+WALL = 0.012  # collision wall thickness (m): thicker than the real 1 mm so no grain can tunnel in a 3 ms step
 # Staves in the cylinder's ring and in each latitude band of an end. Fewer staves mean fewer contacts per
 # grain (each touches the staves it overlaps). Measured on gravel-2: 122 staves 117 us a step, these 66 104 us.
 SHELL_RING = 12
@@ -34,10 +34,12 @@ MAX_FILL = 0.18  # the proxies' bounding spheres take at most this share of the 
 GRANULAR_PROXIES = 6
 MAX_PROXIES = 8
 
-# 2 ms steps, as scene.xml says (set here so that the contact time constant below follows it). 3 ms steps cost a
-# shake 1.55x fewer CPU seconds with the impacts' count and summed speed within 10 % of these, but a light herbs
-# proxy blew out of the shell at 0 degrees, 2 Hz (benchmarks/containment.py, herbs-2 seed 0): containment first.
-TIMESTEP_S = 0.002
+# 3 ms steps, as scene.xml says (set here so that the contact time constant below follows it). Simulator 2 stepped
+# 2 ms: 3 ms costs a shake 1.7x fewer CPU seconds with the impacts' count and summed speed within 15 % of those
+# (30 % more summed speed at 90 degrees for the lighter fills). At 3 ms and simulator 2's 8 mm walls a light herbs
+# proxy blew out of the shell at 0 degrees, 2 Hz; 12 mm walls keep every grain in (benchmarks/containment.py, 0
+# escapes in 330 runs), and 4 ms steps lose a gravel proxy even behind 14 mm walls.
+TIMESTEP_S = 0.003
 # Contact dynamics: MuJoCo's timeconst must be at least two steps. Contacts are critically damped: with
 # an underdamped ratio (which would give the grains their restitution) a resting pile never came to rest
 # and gained energy until grains left the shell (measured: 0.1-0.4 m/s jitter at ratio 0.3, none at 1).
