@@ -116,9 +116,14 @@ def _targets(clips: Sequence[Clip], seqs: list[np.ndarray], s: int):
     return mat, w
 
 
-def _sequence_loss(model: StreamingNet, clips, feats, seqs, weight_loss_scale: float) -> tuple[torch.Tensor, dict]:
+def _sequence_loss(model: StreamingNet, clips, feats, seqs, weight_loss_scale: float, *,
+                   unit_std: bool = False) -> tuple[torch.Tensor, dict]:
+    """Cross-entropy + ``weight_loss_scale`` x Gaussian NLL of the weight; ``unit_std`` scores the weight head's
+    mean at a standard deviation of 1 (z units) whatever std it predicts."""
     x, lengths, n_shakes = _batch(feats, seqs)
     logits, mean_z, log_std_z = model(x, lengths, n_shakes)
+    if unit_std:
+        log_std_z = torch.zeros_like(log_std_z)
     mat, w = _targets(clips, seqs, x.shape[1])
     mask = torch.arange(x.shape[1])[None] < n_shakes[:, None]
     ce = nn.functional.cross_entropy(logits[mask], mat[mask])
@@ -156,7 +161,9 @@ def train_streaming(
     (:func:`draw_sequences`; validation sequences alike, drawn once). Loss = cross-entropy +
     ``weight_loss_scale`` x Gaussian NLL of the standardised target, averaged over all shakes. Adam, early
     stopping when the validation loss has not improved for ``patience`` evaluations (one per epoch); the best
-    weights are returned.
+    weights are returned. The validation loss scores the weight head's mean at unit std (z units): on grasps it
+    has not heard the predicted std shrinks as it learns the training grasps, and its NLL then grew tenfold in
+    three epochs while the material cross-entropy still fell (simulator-2 core), so early stopping kept epoch 1.
 
     Parameters
     ----------
@@ -195,9 +202,11 @@ def train_streaming(
             seqs = draw_sequences(index_tr, batch_size, max_shakes, rng, run_share)
             yield _sequence_loss(model, train, feats_tr, seqs, weight_loss_scale)[0]
 
-    history = fit_with_early_stopping(
-        model, batch_losses, lambda: _sequence_loss(model, val, feats_va, val_seqs, weight_loss_scale), lr=lr,
-        max_epochs=max_epochs, patience=patience, time_limit_s=time_limit_s, log=log)
+    def val_loss():
+        return _sequence_loss(model, val, feats_va, val_seqs, weight_loss_scale, unit_std=True)
+
+    history = fit_with_early_stopping(model, batch_losses, val_loss, lr=lr, max_epochs=max_epochs, patience=patience,
+                                      time_limit_s=time_limit_s, log=log)
     return TrainResult(model, settings, history, time.perf_counter() - start)
 
 

@@ -83,7 +83,7 @@ def grain_impacts(
     wall_share = min(1.0, k ** (-1 / 3))
     on_shell = impacts.on_shell[idx] & (rng.uniform(0, 1, len(idx)) < wall_share)
     grain_mass = contents.proxy_mass / max(k, 1.0)
-    r_grain = float(np.cbrt(3 * grain_mass / (4 * np.pi * m.density)))
+    r_grain = m.contact_radius or float(np.cbrt(3 * grain_mass / (4 * np.pi * m.density)))
     e_wall = _effective_modulus(m.youngs_modulus, m.poisson, shell.youngs_modulus, shell.poisson)
     e_grain = _effective_modulus(m.youngs_modulus, m.poisson, m.youngs_modulus, m.poisson)
     m_eff = np.where(on_shell, grain_mass, grain_mass / 2)
