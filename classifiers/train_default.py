@@ -4,7 +4,7 @@
 angles and frequencies, 72 per hand-over: 8 of each movement)::
 
     .venv/bin/python -m nico_shake_env.record --out data/sensing-train --protocol grid --shakes 72 \
-        --handovers 6 --seed 1 --workers 2
+        --handovers 4 --seed 1 --workers 2
     .venv/bin/python -m classifiers.train_default --data data/sensing-train --out runs/sensing/default.pt
 
 Any other dataset (an imported one) trains a core on its own label set, which the checkpoint records; the

@@ -139,7 +139,8 @@ MATERIAL_MODELS: dict[str, MaterialModel] = {
     # lowest elastic mode (2.65 c_s / (2 pi a), c_s ~ 4 km/s) is near 0.7 MHz, far above hearing, like a glass
     # shard's: simulator 2's tuned modes at 6.8-15 kHz made gravel a sound of its own (1.00 within a grasp against
     # the paper's 0.83). With none, gravel and glass are both hard fragments of 0.1-0.2 g heard by their contact
-    # clicks; what still tells them apart is the fill (gravel is heavier, its grains round and rougher).
+    # clicks; what still tells them apart is the fill (gravel is heavier) and the contact (a round grain's is
+    # shorter, so brighter, than a shard's edge: see glass).
     "gravel": MaterialModel(
         "gravel", "sphere", (0.0025,), _sphere_mass(0.005, 2650.0), 2650.0, 50e9, 0.25, 0.4, 0.6,
         mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=1.0,

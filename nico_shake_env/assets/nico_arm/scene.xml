@@ -3,7 +3,7 @@
   <!-- 3 ms steps: the fastest grains (1 m/s) move 3 mm a step, well under a wall's 12 mm. CG is the fastest
        of MuJoCo's solvers for this many small contacts; pyramidal cones made the grains spin up and gain
        energy, elliptic cones do not. 15 iterations at tolerance 1e-6 (mean 12.5 used) cost 86 us a step on
-       gravel-2 against 104 us for 30 at 1e-8, with no grain lost in benchmarks/containment.py. -->
+       gravel-2 against 104 us for 30 at 1e-8 (2 ms steps), with no grain lost in benchmarks/containment.py. -->
   <option timestep="0.003" solver="CG" iterations="15" tolerance="1e-6" cone="elliptic"/>
   <statistic center="0 0.12 0" extent="0.3"/>
   <visual>
