@@ -35,10 +35,11 @@ GRANULAR_PROXIES = 6
 MAX_PROXIES = 8
 
 # 3 ms steps, as scene.xml says (set here so that the contact time constant below follows it). Simulator 2 stepped
-# 2 ms: 3 ms costs a shake 1.7x fewer CPU seconds with the impacts' count and summed speed within 15 % of those
-# (30 % more summed speed at 90 degrees for the lighter fills). At 3 ms and simulator 2's 8 mm walls a light herbs
-# proxy blew out of the shell at 0 degrees, 2 Hz; 12 mm walls keep every grain in (benchmarks/containment.py, 0
-# escapes in 330 runs), and 4 ms steps lose a gravel proxy even behind 14 mm walls.
+# 2 ms: 3 ms costs a shake 1.7x fewer CPU seconds. At 0 degrees the impacts' count stays within 12 % and their
+# summed speed within 10 %; at 90 degrees there are up to 22 % more, with up to 37 % more summed speed (coins, stone,
+# rice, plastic). At 3 ms and simulator 2's 8 mm walls a light herbs proxy blew out of the shell at 0 degrees, 2 Hz;
+# 12 mm walls keep every grain in (benchmarks/containment.py, 0 escapes in 330 runs), and 4 ms steps lose a gravel
+# proxy even behind 14 mm walls.
 TIMESTEP_S = 0.003
 # Contact dynamics: MuJoCo's timeconst must be at least two steps. Contacts are critically damped: with
 # an underdamped ratio (which would give the grains their restitution) a resting pile never came to rest
