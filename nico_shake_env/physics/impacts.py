@@ -14,12 +14,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .scene import CONTACT_SOLREF
 from .shaker import PhysicsLog
 
 __all__ = ["MIN_SPEED", "Impacts", "extract_impacts"]
 
 MIN_SPEED = 0.08  # m/s: slower onsets are a resting or rolling grain re-touching, not an audible impact
-WINDOW_S = 0.009  # three steps of 3 ms: longer than one critically damped 6 ms contact's main pulse
+# longer than one critically damped contact's main pulse: 1.5 of its time constant, three physics steps (9 ms)
+WINDOW_S = 1.5 * CONTACT_SOLREF[0]
 MIN_GAP_S = 0.006  # a pair must have been apart this long for a new contact to be a new impact
 GRAVITY = 9.81
 
