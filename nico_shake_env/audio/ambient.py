@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..commands import MX64_NO_LOAD_SPEED_RAD_S
-from .sources import add_event, band, click, slow_lfo, stationary_noise, thud, typing
+from .sources import add_event, band, click, slow_lfo, stationary_noise, thud, typing, wrapped_phase
 
 __all__ = ["MX64_GEAR_RATIO", "ego_noise", "office_background"]
 
@@ -54,35 +54,39 @@ def ego_noise(joint_speed: np.ndarray, n_samples: int, sample_rate: int, rng: np
         raise ValueError("joint_speed must be a non-empty array of finite values")
     speed_t = np.interp(np.linspace(0, 1, n_samples), np.linspace(0, 1, speed.size), speed)
     s = np.minimum(speed_t / MX64_NO_LOAD_SPEED_RAD_S, 1.5)
-    env = s**_EGO_SPEED_EXPONENT
+    env = (s**_EGO_SPEED_EXPONENT).astype(np.float32)
 
     # Gear whine: harmonics k * f_motor via the Chebyshev recurrence sin(k x) = 2 cos x sin((k-1)x) - ...
     f_motor = MX64_GEAR_RATIO * speed_t / (2 * np.pi) * (1 + 0.01 * slow_lfo(n_samples, sample_rate, rng,
                                                                                rate_hz=8.0))
-    phase = 2 * np.pi * np.cumsum(f_motor) / sample_rate + rng.uniform(0, 2 * np.pi)
+    cycles = np.cumsum(f_motor) / sample_rate + rng.uniform(0, 2 * np.pi) / (2 * np.pi)
     weight = band(200.0, 3000.0)
     f_full = MX64_GEAR_RATIO * MX64_NO_LOAD_SPEED_RAD_S / (2 * np.pi)
     harmonics = np.arange(1, 15)
     amp = harmonics**-0.5
     norm = np.sqrt(np.sum((amp * weight(harmonics * f_full)) ** 2) / 2)
-    # Band weights change slowly: evaluate them once per 64-sample step (1.3 ms at 48 kHz).
-    weights = np.repeat((amp * weight(f_motor[::64, None] * harmonics)).astype(np.float32), 64, axis=0)[:n_samples]
+    # Band weights change slowly: one per 64-sample block (1.3 ms at 48 kHz), applied block-wise.
+    blocks = -(-n_samples // 64)
+    weights = (amp * weight(f_motor[::64, None] * harmonics)).astype(np.float32)  # (blocks, 14)
     # float32 is ample for 14 steps of the recurrence (error ~ k^2 eps, -110 dB) and halves the memory traffic
-    two_cos, prev, cur = (2 * np.cos(phase)).astype(np.float32), np.zeros(n_samples, np.float32), \
-        np.sin(phase).astype(np.float32)
-    tone = np.zeros(n_samples, np.float32)
+    wrapped = np.zeros(blocks * 64, np.float32)
+    wrapped[:n_samples] = wrapped_phase(cycles)
+    two_cos, prev, cur = 2 * np.cos(wrapped), np.zeros_like(wrapped), np.sin(wrapped)
+    tone = np.zeros((blocks, 64), np.float32)
+    term = np.empty_like(tone)
     for w in weights.T:
-        tone += w * cur
+        np.multiply(w[:, None], cur.reshape(blocks, 64), out=term)
+        tone += term
         nxt = two_cos * cur
         nxt -= prev
         prev, cur = cur, nxt
+    tone = tone.reshape(-1)[:n_samples]
     broadband = stationary_noise("ego_broadband", band(300.0, 8000.0, tilt=1.0), n_samples, sample_rate, rng)[:, 0]
-    x = env * np.sqrt(0.5) * (tone / norm + broadband)
+    x = env * (0.5**0.5) * (tone / np.float32(norm) + broadband)
 
-    hum_t = np.arange(n_samples) / sample_rate
-    hum = np.sin(2 * np.pi * 100.0 * hum_t) + 0.5 * stationary_noise("ego_hum", band(50.0, 1000.0), n_samples,
-                                                                       sample_rate, rng)[:, 0]
-    x += _EGO_HUM_RMS * hum / np.sqrt(0.5 + 0.25)
+    hum = np.sin(wrapped_phase(np.arange(n_samples) * (100.0 / sample_rate)))
+    hum += 0.5 * stationary_noise("ego_hum", band(50.0, 1000.0), n_samples, sample_rate, rng)[:, 0]
+    x += (_EGO_HUM_RMS / 0.75**0.5) * hum
 
     below = s < _STOP_LOW
     window = max(int(_STOP_WINDOW_S * sample_rate), 1)
@@ -115,17 +119,18 @@ def office_background(n_samples: int, sample_rate: int, rng: np.random.Generator
     (n_samples, 2) float32
     """
     duration = n_samples / sample_rate
-    t = np.arange(n_samples) / sample_rate
     hvac, fans = band(20.0, 3000.0, tilt=2.0), band(150.0, 6000.0, tilt=1.0)
     response = lambda f: np.sqrt(hvac(f) ** 2 + 0.25 * fans(f) ** 2)  # noqa: E731
     coherence = 0.3  # shared power between the ears
-    steady = (np.sqrt(coherence) * stationary_noise("office_steady", response, n_samples, sample_rate, rng)
-              + np.sqrt(1 - coherence) * stationary_noise("office_steady", response, n_samples, sample_rate, rng, 2))
+    steady = (coherence**0.5 * stationary_noise("office_steady", response, n_samples, sample_rate, rng)
+              + (1 - coherence) ** 0.5 * stationary_noise("office_steady", response, n_samples, sample_rate, rng, 2))
     blade = rng.uniform(180.0, 300.0)
-    steady += 0.15 * np.sin(2 * np.pi * blade * t[:, None] + rng.uniform(0, 2 * np.pi, 2))
-    steady *= level / np.sqrt(np.mean(steady**2, axis=0))
+    blade_cycles = np.arange(n_samples) * (blade / sample_rate)
+    for c, offset in enumerate(rng.uniform(0, 2 * np.pi, 2) / (2 * np.pi)):
+        steady[:, c] += 0.15 * np.sin(wrapped_phase(blade_cycles + offset))
+    steady *= level / np.sqrt(np.array([np.dot(c, c) for c in steady.T.astype(np.float64)]) / n_samples)
 
-    events = np.zeros((n_samples, 2))
+    events = np.zeros((n_samples, 2), np.float32)
     for _ in range(rng.poisson(0.25 * duration)):
         typing(events, sample_rate, rng, start_s=rng.uniform(-0.5, duration), keys=int(rng.integers(3, 12)),
                 pan=rng.uniform(-1, 1), gain=level * rng.uniform(0.3, 1.0))
@@ -137,7 +142,8 @@ def office_background(n_samples: int, sample_rate: int, rng: np.random.Generator
         door = thud(sample_rate, rng, freq_hz=rng.uniform(40, 80), tau_s=rng.uniform(0.08, 0.15))
         add_event(events, door, int(rng.uniform(0, duration) * sample_rate), rng.uniform(-1, 1),
                    level * rng.uniform(1.0, 3.0))
-    return (steady + events).astype(np.float32)
+    steady += events
+    return steady
 
 
 # --------------------------------------------------------------------------- external-noise clips

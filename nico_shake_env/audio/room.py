@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.signal import fftconvolve
+from scipy import fft as sfft
 
 from ..package_data import asset_path, read_bank
 
@@ -95,7 +95,17 @@ def add_room(binaural: np.ndarray, rir_index: int, *, wet_gain: float = DEFAULT_
     n = len(x)
     if n == 0:
         return x.copy()
-    near = x[:, int(np.argmax(np.sum(np.square(x, dtype=np.float64), axis=0)))]
-    rir = bank.rir[rir_index, : n]  # taps beyond the signal length cannot reach the output
-    wet = fftconvolve(near[:, None], rir, axes=0)[:n]
-    return (x + np.float32(wet_gain) * wet).astype(np.float32)
+    near = x[:, int(np.argmax([np.dot(c, c) for c in x.T.astype(np.float64)]))]
+    taps = min(n, bank.rir.shape[1])  # taps beyond the signal length cannot reach the output
+    n_fft = sfft.next_fast_len(n + taps - 1, real=True)
+    wet = sfft.irfft(sfft.rfft(near, n_fft)[:, None] * _rir_spectrum(bank, rir_index, taps, n_fft), n_fft, axis=0)
+    return x + np.float32(wet_gain) * wet[:n]
+
+
+# The env's 18 shake actions make 6 clip lengths, in each of 4 rooms; a 2 s clip's spectrum takes 1.1 MB.
+@functools.lru_cache(maxsize=32)
+def _rir_spectrum(bank: RoomBank, rir_index: int, taps: int, n_fft: int) -> np.ndarray:
+    """(n_fft // 2 + 1, 2) complex64: the spectrum of the room's first ``taps`` taps, computed once per length."""
+    spectrum = sfft.rfft(bank.rir[rir_index, :taps], n_fft, axis=0)
+    spectrum.flags.writeable = False
+    return spectrum

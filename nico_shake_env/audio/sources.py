@@ -13,7 +13,7 @@ import numpy as np
 from scipy import fft as sfft
 
 __all__ = ["Response", "add_event", "band", "clatter", "click", "decay", "pan_gains", "partly_coherent",
-           "room_tone", "shaped_noise", "slow_lfo", "stationary_noise", "thud", "typing"]
+           "room_tone", "shaped_noise", "slow_lfo", "stationary_noise", "thud", "typing", "wrapped_phase"]
 
 Response = Callable[[np.ndarray], np.ndarray]
 
@@ -74,6 +74,12 @@ def stationary_noise(name: str, response: Response, n: int, sample_rate: int, rn
         else:
             out[:, c] = np.take(take, np.arange(start, start + n), mode="wrap")
     return out
+
+
+def wrapped_phase(cycles: np.ndarray) -> np.ndarray:
+    """The phase ``2 pi * cycles`` wrapped to [0, 2 pi) as float32, (n,) -> (n,): float32 sines of it lose
+    nothing to the number of cycles gone by (wrapping is done in float64)."""
+    return (2 * np.pi * (cycles - np.floor(cycles))).astype(np.float32)
 
 
 def partly_coherent(n: int, sample_rate: int, rng: np.random.Generator, response: Response,
