@@ -24,12 +24,14 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from nico_shake_env.bootstrap import group_bootstrap
+
 from .clips import featurize
 from .data import LoadedData, load_clips
 from .sensing import SensingCore
 from .train_streaming import clip_probabilities, train_streaming
 
-__all__ = ["ARMS", "bootstrap_by_group", "main", "validation_clips"]
+__all__ = ["ARMS", "main", "validation_clips"]
 
 ARMS = ("scratch", "sim-pretrained")
 
@@ -38,34 +40,6 @@ def validation_clips(groups: np.ndarray, train: np.ndarray, rng: np.random.Gener
     """One random clip of each training group that has two or more: the early-stopping clips (indices)."""
     held = [rng.choice(members) for g in np.unique(groups[train]) if len(members := train[groups[train] == g]) > 1]
     return np.sort(np.asarray(held, dtype=int))
-
-
-def bootstrap_by_group(correct: np.ndarray, groups: np.ndarray, strata: np.ndarray, rng: np.random.Generator,
-                       n: int = 2000) -> np.ndarray:
-    """Bootstrap means of ``correct`` resampling whole groups within each stratum.
-
-    Parameters
-    ----------
-    correct : np.ndarray [shape=(A, N)]
-        Per arm, each test record's score (1/0, or a mean over seeds).
-    groups, strata : np.ndarray [shape=(N,)]
-        Each record's group (recording) and stratum (material).
-
-    Returns
-    -------
-    np.ndarray [shape=(n, A)]: the arms' means in each resample, on the same resampled groups.
-    """
-    names = np.unique(groups)
-    members = [np.flatnonzero(groups == g) for g in names]
-    stratum_of = np.array([strata[m[0]] for m in members])
-    by_stratum = [np.flatnonzero(stratum_of == s) for s in np.unique(stratum_of)]
-    sums = np.stack([correct[:, m].sum(1) for m in members], axis=1)  # (A, G)
-    counts = np.array([len(m) for m in members])
-    out = np.empty((n, correct.shape[0]))
-    for b in range(n):
-        pick = np.concatenate([rng.choice(s, size=len(s)) for s in by_stratum])
-        out[b] = sums[:, pick].sum(1) / counts[pick].sum()
-    return out
 
 
 def _runs(data: LoadedData, seeds: int):
@@ -138,7 +112,7 @@ def _table(records: list[dict], groups: np.ndarray, material: np.ndarray, rng: n
             correct[ARMS.index(x["arm"]), where[(x["test_take"], tuple(x["train_takes"]), x["seed"], x["clip"])]] = \
                 x["correct"]
         clip = np.array([k[3] for k in keys])
-        boot = bootstrap_by_group(correct, groups[clip], material[clip], rng)
+        boot = group_bootstrap(correct, groups[clip], material[clip], rng, resamples=2000)
         diff = boot[:, 1] - boot[:, 0]
         row = {"train_takes": r, "trainings_per_arm": len({k[:3] for k in keys}), "test_clips": len(keys)}
         for a, arm in enumerate(ARMS):

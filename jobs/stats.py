@@ -12,6 +12,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from nico_shake_env.bootstrap import group_bootstrap
+
 __all__ = ["iqm", "paired_bootstrap", "seed_summary"]
 
 
@@ -31,27 +33,8 @@ def paired_bootstrap(diffs: Sequence[float], groups: Sequence, strata: Sequence,
     (mean, (low, high)): the mean over all episodes and the 2.5 and 97.5 percentiles of the resampled means.
     """
     diffs = np.asarray(diffs, dtype=float)
-    if not (len(diffs) == len(groups) == len(strata)) or len(diffs) == 0:
-        raise ValueError(f"diffs, groups and strata must be non-empty and of one length, got {len(diffs)}, "
-                         f"{len(groups)}, {len(strata)}")
-    keys = list(dict.fromkeys(groups))
-    index = {g: i for i, g in enumerate(keys)}
-    gi = np.array([index[g] for g in groups])
-    sums = np.bincount(gi, weights=diffs, minlength=len(keys))
-    counts = np.bincount(gi, minlength=len(keys)).astype(float)
-    stratum_of = {}
-    for g, s in zip(groups, strata, strict=True):
-        if stratum_of.setdefault(g, s) != s:
-            raise ValueError(f"group {g!r} lies in two strata ({stratum_of[g]!r} and {s!r})")
-    rng = np.random.default_rng(seed)
-    total_sum = np.zeros(resamples)
-    total_count = np.zeros(resamples)
-    for stratum in dict.fromkeys(stratum_of.values()):
-        members = np.array([index[g] for g in keys if stratum_of[g] == stratum])
-        drawn = members[rng.integers(len(members), size=(resamples, len(members)))]
-        total_sum += sums[drawn].sum(axis=1)
-        total_count += counts[drawn].sum(axis=1)
-    low, high = _ci(total_sum / total_count)
+    means = group_bootstrap(diffs, groups, strata, np.random.default_rng(seed), resamples)[:, 0]
+    low, high = _ci(means)
     return float(diffs.mean()), (low, high)
 
 

@@ -125,12 +125,13 @@ def test_paper_material_net_starts_from_a_saved_one(ramp, tmp_path):
 
 
 def test_pretraining_study_validates_on_training_recordings_and_resamples_whole_recordings():
-    from classifiers.pretraining_study import bootstrap_by_group, validation_clips
+    from classifiers.pretraining_study import validation_clips
+    from nico_shake_env.bootstrap import group_bootstrap
 
     groups = np.array(["a", "a", "a", "b", "c", "c"])
     held = validation_clips(groups, np.array([0, 1, 2, 3]), np.random.default_rng(0))
     assert len(held) == 1 and held[0] in (0, 1, 2)  # one clip of a; b has one clip; c is not trained on
     correct = np.array([[1.0, 0.0, 0.0, 0.0], [1.0, 1.0, 1.0, 1.0]])  # arms x test clips: a 1 clip, b 3 clips
-    boot = bootstrap_by_group(correct, np.array(["a", "b", "b", "b"]), np.array(["x", "y", "y", "y"]),
-                              np.random.default_rng(0), n=50)
+    boot = group_bootstrap(correct, np.array(["a", "b", "b", "b"]), np.array(["x", "y", "y", "y"]),
+                           np.random.default_rng(0), resamples=50)
     np.testing.assert_allclose(boot, [[0.25, 1.0]] * 50)  # one recording per material: always both, clip-weighted
