@@ -243,11 +243,27 @@ def _check_benchmark_data(env, data: Path, agent_data: Path) -> None:
 def choose_rules(agent_data: Path, task: dict, *, noise_gain: float = 0.0, capsules=None, episodes: int = 4,
                  seed: int = 1) -> tuple[dict, dict]:
     """On the agent's training data: the information-gain confusions, and the rule of highest mean return
-    there, ``{"name", "chosen_on": "agent-train", "mean_return_there"}``."""
+    there, ``{"name", "chosen_on": "agent-train", "mean_return_there"}``.
+
+    The information-gain rule's return there is cross-fitted: each hand-over's episodes are played with the
+    confusions of the other hand-overs, as the benchmark plays it on grasps its confusions never heard (fitted
+    and scored on the same episodes, it would be chosen for having learnt their answers).
+    """
     env = _replay_env(agent_data, noise_gain=noise_gain, capsules=capsules, **task)
     plan = schedule(env.unwrapped.capsule_ids, episodes, seed=seed, handovers=env.unwrapped.backend.handovers)
     confusions = fit_confusions(env, plan)
-    rows, _ = play(env, rules(env, confusions), plan)
+    policies = rules(env, confusions)
+    infogain = next(p for p in policies if isinstance(p, InfoGainPolicy))
+    rows, _ = play(env, [p for p in policies if p is not infogain], plan)
+    folds = sorted({h for _, h, _ in plan})
+    if len(folds) < 2:
+        raise ValueError(f"{agent_data}: the agent's data hold one hand-over per capsule; choosing the information-"
+                         "gain rule fairly needs two or more")
+    crossed = []
+    for h in folds:
+        fitted = fit_confusions(env, [e for e in plan if e[1] != h])
+        crossed += rollout(InfoGainPolicy(env, fitted), env, [e for e in plan if e[1] == h])
+    rows[infogain.name] = summarise(infogain, crossed)
     env.close()
     best = max(rows, key=lambda n: rows[n]["mean_return"])
     return confusions, {"name": best, "chosen_on": "agent-train", "mean_return_there": rows[best]["mean_return"]}

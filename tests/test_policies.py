@@ -173,6 +173,30 @@ def test_benchmark_writes_the_fields_and_plays_every_policy_on_the_same_episodes
         (float(a), float(f)) for a in (0, 45, 90) for f in (0.75, 1, 1.5)}
 
 
+def test_the_best_rule_scores_information_gain_on_grasps_its_confusions_never_heard(agent_data, monkeypatch):
+    import jobs.benchmark as bench
+
+    fitted, scored = [], []
+    fit, roll = bench.fit_confusions, bench.rollout
+
+    def spy_fit(env, plan, **kw):
+        fitted.append({h for _, h, _ in plan})
+        return fit(env, plan, **kw)
+
+    def spy_rollout(policy, env, plan):
+        if isinstance(policy, InfoGainPolicy):
+            scored.append({h for _, h, _ in plan})
+        return roll(policy, env, plan)
+
+    monkeypatch.setattr(bench, "fit_confusions", spy_fit)
+    monkeypatch.setattr(bench, "rollout", spy_rollout)
+    task = {"env_id": "nico_shake_env:NicoShake-v1", "shake_budget": BUDGET}
+    confusions, best = bench.choose_rules(agent_data, task, capsules=CAPS, episodes=1)
+    assert fitted[0] == {0, 1} and len(confusions) == 9  # what the benchmark plays hears every agent hand-over
+    assert scored == [{0}, {1}] and fitted[1:] == [{1}, {0}]  # each scored hand-over left out of its fit
+    assert best["chosen_on"] == "agent-train"
+
+
 def test_tiny_ppo_beats_random_and_is_benchmarked(dataset, agent_data, tmp_path):
     model = train_main(["--dataset", str(agent_data), "--timesteps", "3000", "--n-envs", "2", "--out", str(tmp_path),
                         "--eval-freq", "1500", "--no-progress",
