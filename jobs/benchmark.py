@@ -247,7 +247,8 @@ def choose_rules(agent_data: Path, task: dict, *, noise_gain: float = 0.0, capsu
 
     The information-gain rule's return there is cross-fitted: each hand-over's episodes are played with the
     confusions of the other hand-overs, as the benchmark plays it on grasps its confusions never heard (fitted
-    and scored on the same episodes, it would be chosen for having learnt their answers).
+    and scored on the same episodes, it would be chosen for having learnt their answers). Agent data of one
+    hand-over per capsule leave it out of the choice.
     """
     env = _replay_env(agent_data, noise_gain=noise_gain, capsules=capsules, **task)
     plan = schedule(env.unwrapped.capsule_ids, episodes, seed=seed, handovers=env.unwrapped.backend.handovers)
@@ -256,14 +257,12 @@ def choose_rules(agent_data: Path, task: dict, *, noise_gain: float = 0.0, capsu
     infogain = next(p for p in policies if isinstance(p, InfoGainPolicy))
     rows, _ = play(env, [p for p in policies if p is not infogain], plan)
     folds = sorted({h for _, h, _ in plan})
-    if len(folds) < 2:
-        raise ValueError(f"{agent_data}: the agent's data hold one hand-over per capsule; choosing the information-"
-                         "gain rule fairly needs two or more")
-    crossed = []
-    for h in folds:
-        fitted = fit_confusions(env, [e for e in plan if e[1] != h])
-        crossed += rollout(InfoGainPolicy(env, fitted), env, [e for e in plan if e[1] == h])
-    rows[infogain.name] = summarise(infogain, crossed)
+    if len(folds) > 1:  # with one hand-over per capsule it cannot be scored on grasps it has not heard: not chosen
+        crossed = []
+        for h in folds:
+            fitted = fit_confusions(env, [e for e in plan if e[1] != h])
+            crossed += rollout(InfoGainPolicy(env, fitted), env, [e for e in plan if e[1] == h])
+        rows[infogain.name] = summarise(infogain, crossed)
     env.close()
     best = max(rows, key=lambda n: rows[n]["mean_return"])
     return confusions, {"name": best, "chosen_on": "agent-train", "mean_return_there": rows[best]["mean_return"]}

@@ -20,7 +20,7 @@ __all__ = ["AGENT", "BENCHMARK", "DATA_ROOT", "DATASETS", "PlannedDataset", "SEN
 
 DATA_ROOT = Path("data")  # relative to the folder a job runs from
 SENSING_DATA_SEED = 1  # data/sensing-train: python -m classifiers.train_default (see its docstring)
-AGENT_DATA_SEED = 2
+AGENT_DATA_SEED = 22  # 2 while the agent had 2 hand-overs: a new seed, so no folder recorded before is taken for it
 BENCHMARK_DATA_SEED = 3
 
 
@@ -45,8 +45,10 @@ class PlannedDataset:
                 f"--handovers {self.handovers} --seed {self.seed} --workers 2")
 
 
-# Hand-over counts are what the simulator's speed lets the main job record (about 7 clips a second on 2 cores).
-AGENT = PlannedDataset("agent-train", AGENT_DATA_SEED, 2, "4320 clips: 2 recorded grasps of every capsule to train on")
+# The agent learns which movement tells which material from its grasps: on 2 of each capsule it learnt their
+# answers (its return there 0.07 above every rule's, 0.04 below the best rule's on the benchmark); on 4 it
+# generalises. The benchmark's 2 grasps are what the main job has time left to record.
+AGENT = PlannedDataset("agent-train", AGENT_DATA_SEED, 4, "8640 clips: 4 recorded grasps of every capsule to train on")
 BENCHMARK = PlannedDataset("benchmark", BENCHMARK_DATA_SEED, 2,
                            "4320 clips: 2 grasps of every capsule, the units the paired bootstrap resamples")
 DATASETS = {d.name: d for d in (AGENT, BENCHMARK)}
@@ -79,7 +81,7 @@ def ensure_dataset(planned: PlannedDataset, root: str | Path = DATA_ROOT, *, wor
 
 
 def _stale(path: Path, planned: PlannedDataset) -> str | None:
-    """How the dataset at ``path`` differs from ``planned`` (simulator version, shakes, seed), or None."""
+    """How the dataset at ``path`` differs from ``planned`` (simulator version, shakes, seed, hand-overs), or None."""
     from nico_shake_env import SIM_VERSION
     from nico_shake_env.dataset import recorded_sim_version
 
@@ -89,8 +91,9 @@ def _stale(path: Path, planned: PlannedDataset) -> str | None:
     info = json.loads(meta.read_text())
     if (recorded := recorded_sim_version(info)) != SIM_VERSION:
         return f"by simulator version {recorded}, not {SIM_VERSION}"
-    if (info.get("shakes"), info.get("seed")) != (GRID_SHAKES, planned.seed):
-        return f"with {info.get('shakes')} shakes per hand-over and seed {info.get('seed')}"
+    if (info.get("shakes"), info.get("seed"), info.get("handovers")) != (GRID_SHAKES, planned.seed, planned.handovers):
+        return (f"with {info.get('shakes')} shakes per hand-over, seed {info.get('seed')} and {info.get('handovers')} "
+                "hand-overs")
     return None
 
 

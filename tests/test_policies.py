@@ -139,6 +139,7 @@ def test_no_benchmark_clip_is_in_the_agent_or_the_core_data(tmp_path):
     from nico_shake_env.dataset import open_dataset
 
     assert len({SENSING_DATA_SEED, AGENT.seed, BENCHMARK.seed}) == 3
+    assert AGENT.seed not in {BENCHMARK.seed + k for k in range(10)}  # the sweep's benchmark data seeds
     clips = {}
     for name, seed in (("sensing", SENSING_DATA_SEED), ("agent", AGENT.seed), ("benchmark", BENCHMARK.seed)):
         record(tmp_path / name, protocol="grid", capsules=["rice-1"], shakes=2, handovers=1, seed=seed,
@@ -149,6 +150,19 @@ def test_no_benchmark_clip_is_in_the_agent_or_the_core_data(tmp_path):
         evaluate_main(["--dataset", str(tmp_path / "agent"), "--agent-data", str(tmp_path / "agent"),
                        "--out", str(tmp_path / "b"), "--env-kwargs", "shake_budget=1", "angles=(0,)",
                        "frequencies=(0.75,)", "counts=(1,)"])
+
+
+def test_a_plan_folder_with_other_hand_overs_is_recorded_again_not_resumed(tmp_path):
+    from jobs.data import AGENT, GRID_SHAKES, _stale
+    from nico_shake_env import SIM_VERSION
+
+    (tmp_path / "dataset.json").write_text(json.dumps({
+        "backend": "sim", "backend_settings": {"sim_version": SIM_VERSION}, "shakes": GRID_SHAKES, "seed": AGENT.seed,
+        "handovers": AGENT.handovers}))
+    assert _stale(tmp_path, AGENT) is None
+    info = json.loads((tmp_path / "dataset.json").read_text())
+    (tmp_path / "dataset.json").write_text(json.dumps({**info, "handovers": AGENT.handovers - 2}))
+    assert "hand-overs" in _stale(tmp_path, AGENT)
 
 
 def test_benchmark_writes_the_fields_and_plays_every_policy_on_the_same_episodes(dataset, agent_data, tmp_path):
