@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..commands import MX64_NO_LOAD_SPEED_RAD_S
-from .sources import add_event, band, click, slow_lfo, stationary_noise, thud, typing, wrapped_phase
+from .sources import add_event, band, channel_energy, click, slow_lfo, stationary_noise, thud, typing, wrapped_phase
 
 __all__ = ["MX64_GEAR_RATIO", "ego_noise", "office_background"]
 
@@ -128,7 +128,7 @@ def office_background(n_samples: int, sample_rate: int, rng: np.random.Generator
     blade_cycles = np.arange(n_samples) * (blade / sample_rate)
     for c, offset in enumerate(rng.uniform(0, 2 * np.pi, 2) / (2 * np.pi)):
         steady[:, c] += 0.15 * np.sin(wrapped_phase(blade_cycles + offset))
-    steady *= level / np.sqrt(np.array([np.dot(c, c) for c in steady.T.astype(np.float64)]) / n_samples)
+    steady *= level / np.sqrt(channel_energy(steady) / n_samples)
 
     events = np.zeros((n_samples, 2), np.float32)
     for _ in range(rng.poisson(0.25 * duration)):

@@ -10,6 +10,7 @@ import numpy as np
 from scipy import fft as sfft
 
 from ..package_data import asset_path, read_bank
+from .sources import channel_energy
 
 DEFAULT_RIR_PATH = asset_path("audio", "office_rirs.npz")
 
@@ -95,7 +96,7 @@ def add_room(binaural: np.ndarray, rir_index: int, *, wet_gain: float = DEFAULT_
     n = len(x)
     if n == 0:
         return x.copy()
-    near = x[:, int(np.argmax([np.dot(c, c) for c in x.T.astype(np.float64)]))]
+    near = x[:, int(np.argmax(channel_energy(x)))]
     taps = min(n, bank.rir.shape[1])  # taps beyond the signal length cannot reach the output
     n_fft = sfft.next_fast_len(n + taps - 1, real=True)
     wet = sfft.irfft(sfft.rfft(near, n_fft)[:, None] * _rir_spectrum(bank, rir_index, taps, n_fft), n_fft, axis=0)

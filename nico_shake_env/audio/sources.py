@@ -13,7 +13,8 @@ import numpy as np
 from scipy import fft as sfft
 
 __all__ = ["Response", "add_event", "band", "clatter", "click", "decay", "pan_gains", "partly_coherent",
-           "room_tone", "shaped_noise", "slow_lfo", "stationary_noise", "thud", "typing", "wrapped_phase"]
+           "channel_energy", "room_tone", "shaped_noise", "slow_lfo", "stationary_noise", "thud", "typing",
+           "wrapped_phase"]
 
 Response = Callable[[np.ndarray], np.ndarray]
 
@@ -74,6 +75,15 @@ def stationary_noise(name: str, response: Response, n: int, sample_rate: int, rn
         else:
             out[:, c] = np.take(take, np.arange(start, start + n), mode="wrap")
     return out
+
+
+def channel_energy(x: np.ndarray) -> np.ndarray:
+    """Sum of squares of each channel of ``x`` (n, channels), accumulated in float64: (channels,).
+
+    Not a BLAS dot: OpenBLAS threads a dot this long, and its threads fight the recorder's worker processes for
+    the cores (the paper protocol recorded in 116-137 s with it, 81 s without, on 2 workers).
+    """
+    return np.array([np.square(c).sum(dtype=np.float64) for c in x.T])
 
 
 def wrapped_phase(cycles: np.ndarray) -> np.ndarray:
