@@ -46,8 +46,8 @@ class PlannedDataset:
 
 
 # The agent learns which movement tells which material from its grasps: on 2 of each capsule it learnt their
-# answers (its return there 0.07 above every rule's, 0.04 below the best rule's on the benchmark); on 4 it
-# generalises. The benchmark's 2 grasps are what the main job has time left to record.
+# answers (its return there 0.07 above every rule's, on the benchmark 0.04 below the best rule's); on 4 that
+# gap halves. The benchmark's 2 grasps are what the main job has time left to record.
 AGENT = PlannedDataset("agent-train", AGENT_DATA_SEED, 4, "8640 clips: 4 recorded grasps of every capsule to train on")
 BENCHMARK = PlannedDataset("benchmark", BENCHMARK_DATA_SEED, 2,
                            "4320 clips: 2 grasps of every capsule, the units the paired bootstrap resamples")
