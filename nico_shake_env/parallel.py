@@ -14,7 +14,7 @@ import os
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 
-__all__ = ["EXECUTORS", "init_ray", "ordered_map"]
+__all__ = ["EXECUTORS", "init_ray", "one_blas_thread", "ordered_map"]
 
 EXECUTORS = ("local", "ray")
 
@@ -47,8 +47,17 @@ def ordered_map(fn: Callable, jobs: Iterable, *, workers: int = 1, executor: str
     elif workers <= 1:
         yield from map(fn, jobs)
     else:
-        with ProcessPoolExecutor(workers) as pool:
+        with ProcessPoolExecutor(workers, initializer=one_blas_thread) as pool:
             yield from pool.map(fn, jobs)
+
+
+def one_blas_thread() -> None:
+    """A local worker's initialiser: BLAS on one thread. Each worker is one of the cores; OpenBLAS would run a long
+    dot on threads of its own that fight the other workers for them (a recording of the paper protocol on 2
+    workers took 116-137 s so, 81 s without)."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1, user_api="blas")
 
 
 def _ray_map(fn: Callable, jobs: list, workers: int, address: str | None, retries: int) -> Iterator:

@@ -59,6 +59,18 @@ def test_workers_write_identical_files(small, tmp_path):
         (r["clip_id"], r["sha256"]) for r in _manifest(small)]
 
 
+def _blas_threads(_job) -> int:
+    from threadpoolctl import threadpool_info
+
+    return max(pool["num_threads"] for pool in threadpool_info() if pool["user_api"] == "blas")
+
+
+def test_local_workers_run_blas_on_one_thread_each():
+    from nico_shake_env.parallel import ordered_map
+
+    assert list(ordered_map(_blas_threads, range(4), workers=2)) == [1, 1, 1, 1]
+
+
 def test_resume_after_an_interrupted_run(small, tmp_path):
     shutil.copytree(small, tmp_path / "ds")
     root = tmp_path / "ds"
