@@ -352,3 +352,27 @@ def test_a_core_of_other_labels_is_refused(dataset):
     core.labels = ("screws", "nuts")
     with pytest.raises(ValueError, match=r"has labels \['screws', 'nuts'\]; NicoShake observes the ten materials"):
         _make("replay", dataset, sensing=core)
+
+
+def test_replayed_clips_embeddings_are_kept_beside_the_dataset_for_the_next_process(dataset, tmp_path, monkeypatch):
+    import shutil
+
+    from classifiers import SensingCore
+    from nico_shake_env.envs import embeddings
+
+    data = shutil.copytree(dataset, tmp_path / "data", ignore=shutil.ignore_patterns("embeddings"))
+    for name in ("_STORES", "_ON_DISK"):  # as a new process starts
+        monkeypatch.setattr(embeddings, name, {})
+    env = _make("replay", data)
+    first = _rollout(env, 3, [1, 5, 9, 0])
+    env.close()
+    (kept,) = (data / "embeddings").iterdir()
+    inner = env.unwrapped
+    assert kept == embeddings.cache_file(data, inner._weights, inner.backend.dataset.manifest_sha256)
+    with np.load(kept) as saved:
+        assert len(saved["clip_ids"]) == 3 and saved["embeddings"].shape[0] == 3  # the 3 clips heard
+    for name in ("_STORES", "_ON_DISK"):  # the next process reads them instead of encoding the clips again
+        monkeypatch.setattr(embeddings, name, {})
+    monkeypatch.setattr(SensingCore, "encode", lambda *a, **k: pytest.fail("a kept clip was encoded again"))
+    again = _make("replay", data)
+    assert _same(first, _rollout(again, 3, [1, 5, 9, 0]))

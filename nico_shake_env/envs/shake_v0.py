@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import copy
-import hashlib
 import itertools
 import math
 import numbers
@@ -15,7 +14,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
-from ..backends import BACKENDS, make_backend
+from ..backends import BACKENDS, ReplayBackend, make_backend
 from ..capsules import MATERIALS, get_capsule
 from ..commands import (
     DEFAULT_ANGLES_DEG,
@@ -26,6 +25,7 @@ from ..commands import (
 )
 from ..recording import Recording
 from ..version import check_same_simulator
+from . import embeddings
 from .frame import render_frame
 
 __all__ = ["NicoShakeEnv"]
@@ -170,8 +170,12 @@ class NicoShakeEnv(gym.Env, EzPickle):
         self._max_seconds = self.shake_budget / min(c.frequency_hz for c in self.commands)
         self._done = True
         self._last: Recording | None = None
-        # shake embeddings of replayed clips by clip key, shared by every env of this process with these weights
-        self._encoded = _ENCODED.setdefault(_weights_key(self.sensing), {})
+        # shake embeddings of replayed clips by clip key: shared by every env of this process with these weights,
+        # and kept beside the replayed dataset for the next process
+        self._weights = embeddings.weights_key(self.sensing)
+        self._replayed = ((self.backend.dataset.root, self.backend.dataset.manifest_sha256)
+                          if isinstance(self.backend, ReplayBackend) else None)
+        self._encoded = embeddings.store(self._weights, *(self._replayed or ()))
 
     # ---- the action grid ---------------------------------------------------------------------------------
     def decode_action(self, action: int) -> ShakeCommand | None:
@@ -240,6 +244,8 @@ class NicoShakeEnv(gym.Env, EzPickle):
         return render_frame(scene, last, self._belief.probs, MATERIALS, self._last.sample_rate)
 
     def close(self) -> None:
+        if self._replayed is not None:
+            embeddings.save(self._weights, *self._replayed)
         self.backend.close()
 
     def last_recording(self) -> Recording | None:
@@ -312,17 +318,6 @@ class NicoShakeEnv(gym.Env, EzPickle):
             "handover": self.backend.handover,
             **terms,
         }
-
-
-_ENCODED: dict[str, dict[str, object]] = {}  # sensing weights' sha256 -> clip key -> shake embedding
-
-
-def _weights_key(core) -> str:
-    """The sha256 of a sensing core's weights: cores copied from one checkpoint share their clips' embeddings."""
-    digest = hashlib.sha256()
-    for tensor in core.model.state_dict().values():
-        digest.update(tensor.detach().cpu().numpy().tobytes())
-    return digest.hexdigest()
 
 
 def _known_capsule(capsule_id: str):
