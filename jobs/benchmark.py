@@ -47,8 +47,8 @@ from .data import AGENT, BENCHMARK, DATA_ROOT, ensure_dataset
 from .plots import benchmark_plots
 from .stats import paired_bootstrap
 
-__all__ = ["THRESHOLDS", "agent_env_kwargs", "choose_rules", "main", "measure", "paired", "play", "report", "rules",
-           "movement_headroom", "summarise", "verdict", "write"]
+__all__ = ["THRESHOLDS", "agent_env_kwargs", "choose_rules", "main", "measure", "movement_headroom",
+           "on_training_data", "paired", "play", "report", "rules", "summarise", "verdict", "write"]
 
 THRESHOLDS = (0.5, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99)
 
@@ -266,6 +266,21 @@ def choose_rules(agent_data: Path, task: dict, *, noise_gain: float = 0.0, capsu
     env.close()
     best = max(rows, key=lambda n: rows[n]["mean_return"])
     return confusions, {"name": best, "chosen_on": "agent-train", "mean_return_there": rows[best]["mean_return"]}
+
+
+def on_training_data(agent_data: Path, task: dict, models: dict[str, Path], *, noise_gain: float = 0.0,
+                     capsules=None, episodes: int = 4, seed: int = 1) -> dict[str, dict]:
+    """Each model of ``models`` on the agent's training data, on the episodes :func:`choose_rules` plays there:
+    beside its row on the benchmark, how much of what it learnt holds on grasps it never heard. Rows by name."""
+    env = _replay_env(agent_data, noise_gain=noise_gain, capsules=capsules, **task)
+    plan = schedule(env.unwrapped.capsule_ids, episodes, seed=seed, handovers=env.unwrapped.backend.handovers)
+    rows = {}
+    for name, path in models.items():
+        learned = LearnedPolicy(path, name=name)
+        learned.check_spaces(env)
+        rows[name] = summarise(learned, rollout(learned, env, plan))
+    env.close()
+    return rows
 
 
 def measure(data: Path, agent_data: Path, task: dict, confusions: dict, models: dict[str, Path], *,

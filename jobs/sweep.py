@@ -6,9 +6,11 @@ the trade-off over shaking costs.
 
 Trains one agent per (shaking cost, training seed) on the plan's agent data (resumable: a seed whose
 ``model.zip`` exists is not trained again), chooses the rules once on the agent's data at the task's cost (the
-env's default, 0.05), then plays every rule and every agent on each benchmark data seed's episodes. Writes to
-``--out``: ``sweep.json`` (per run, the learned policy's row, its paired differences against the best rule and
-the hindsight-best rule, and the verdict; over runs, mean and IQM with bootstrap intervals), ``sweep.md`` and
+env's default, 0.05), then plays every rule and every agent on each benchmark data seed's episodes, and the agents
+at the task's cost on their own training data too (what of their return there holds on grasps they never heard).
+Writes to ``--out``: ``sweep.json`` (per run, the learned policy's row, its paired differences against the best
+rule and the hindsight-best rule, the verdict, and its return on the agent's data; over runs, mean and IQM with
+bootstrap intervals), ``sweep.md`` and
 ``pareto.png`` (accuracy against mean seconds: the learned agents at each cost against the rules' fronts).
 """
 
@@ -21,7 +23,7 @@ from pathlib import Path
 
 from nico_shake_env.parallel import EXECUTORS, ordered_map
 
-from .benchmark import choose_rules, measure, report
+from .benchmark import choose_rules, measure, on_training_data, report
 from .cli import parse_pairs
 from .data import AGENT, BENCHMARK, DATA_ROOT, PlannedDataset, ensure_dataset
 from .plots import pareto_plot
@@ -49,11 +51,12 @@ def _train(job: tuple) -> Path:
                  env_kwargs={**env_kwargs, "cost_per_second": cost}, progress_bar=False)
 
 
-def _run_row(result: dict) -> dict:
+def _run_row(result: dict, on_agent_data: dict) -> dict:
     rows, paired, v = result["policies"], result["paired"], result["verdict"]
     best, hindsight = v["best_rule"], v["hindsight_best"]
     return {"learned": rows["learned"], "best_rule": best, "hindsight_best": hindsight,
-            "vs_best_rule": paired[best], "vs_hindsight_best": paired[hindsight], "verdict": v}
+            "vs_best_rule": paired[best], "vs_hindsight_best": paired[hindsight], "verdict": v,
+            "mean_return_on_agent_data": on_agent_data["mean_return"]}
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -98,6 +101,8 @@ def main(argv: list[str] | None = None) -> dict:
     task = {"env_id": f"nico_shake_env:{ENV_ID}", **{k: v for k, v in extra.items() if k != "capsules"},
             "cost_per_second": TASK_COST}
     confusions, best_rule = choose_rules(agent_data, task, episodes=args.episodes_per_handover, seed=1)
+    claimed = {n: p for n, p in models.items() if n.startswith(f"learned@cost{TASK_COST:g}/")}
+    there = on_training_data(agent_data, task, claimed, episodes=args.episodes_per_handover, seed=1)
     runs, fronts = [], None
     for k, data in enumerate(datas):
         rows, episodes, plan = measure(data, agent_data, task, confusions, models, episodes=args.episodes_per_handover)
@@ -107,12 +112,15 @@ def main(argv: list[str] | None = None) -> dict:
             result, _ = report(rows, episodes, plan, best_rule, learned=name)
             runs.append({"cost": float(cost), "seed": int(seed), "data_seed": k, "accuracy": rows[name]["accuracy"],
                          "mean_seconds": rows[name]["mean_seconds"], "mean_return": rows[name]["mean_return"],
-                         **(_run_row(result) if float(cost) == TASK_COST else {})})
+                         **(_run_row(result, there[name]) if float(cost) == TASK_COST else {})})
     claim = [r for r in runs if r["cost"] == TASK_COST]
     summary = {
         "runs": len(claim), "training_seeds": args.seeds, "data_seeds": len(datas), "best_rule": best_rule,
         "learned_mean_return": seed_summary([r["mean_return"] for r in claim]),
         "learned_accuracy": seed_summary([r["accuracy"] for r in claim]),
+        # each agent on its own training data, and how much of that it loses on a benchmark's grasps
+        "learned_mean_return_on_agent_data": seed_summary([row["mean_return"] for row in there.values()]),
+        "return_lost_on_benchmark": seed_summary([r["mean_return_on_agent_data"] - r["mean_return"] for r in claim]),
         "return_diff_vs_best_rule": seed_summary([r["vs_best_rule"]["return_diff"] for r in claim]),
         "return_diff_vs_hindsight_best": seed_summary([r["vs_hindsight_best"]["return_diff"] for r in claim]),
         "runs_whose_paired_interval_is_above_0": sum(r["vs_best_rule"]["return_diff_ci95"][0] > 0 for r in claim),
@@ -138,6 +146,9 @@ def _markdown(summary: dict, claim: list[dict]) -> str:
              "| over runs (mean [95 % CI], IQM [95 % CI]) | |", "|---|---|",
              f"| learned mean return | {fmt(summary['learned_mean_return'])} |",
              f"| learned accuracy | {fmt(summary['learned_accuracy'])} |",
+             f"| learned mean return on its own training data | {fmt(summary['learned_mean_return_on_agent_data'])} |",
+             f"| return lost from there to the benchmark | {fmt(summary['return_lost_on_benchmark'])} |",
+             f"| best rule's mean return on the agent's data | {summary['best_rule']['mean_return_there']:+.3f} |",
              f"| return, learned minus best rule | {fmt(summary['return_diff_vs_best_rule'])} |",
              f"| return, learned minus hindsight-best rule | {fmt(summary['return_diff_vs_hindsight_best'])} |",
              f"| runs whose paired interval against the best rule is above 0 | "

@@ -291,6 +291,10 @@ def test_the_sweep_trains_seeds_plays_them_on_the_same_episodes_and_summarises_o
         gap = r["mean_return"] - r["verdict"]["best_rule_mean_return"]  # paired on the same episodes
         assert r["vs_best_rule"]["return_diff"] == pytest.approx(gap)
         assert r["verdict"]["best_rule"] == summary["best_rule"]["name"]
+    there = {r["seed"]: r["mean_return_on_agent_data"] for r in claim}  # one figure per agent, on its own data
+    assert summary["learned_mean_return_on_agent_data"]["mean"] == pytest.approx(np.mean(list(there.values())))
+    assert summary["return_lost_on_benchmark"]["mean"] == pytest.approx(
+        np.mean([there[r["seed"]] - r["mean_return"] for r in claim]))
     assert (tmp_path / "pareto.png").stat().st_size > 0 and (tmp_path / "sweep.md").read_text().count("\n") > 10
     assert (tmp_path / "cost0.2" / "seed1" / "model.zip").is_file()
     again = sweep_main(["--seeds", "2", "--costs", "0.05", "--timesteps", "256", "--workers", "1",
