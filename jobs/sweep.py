@@ -41,13 +41,14 @@ def benchmark_data(k: int) -> PlannedDataset:
 
 
 def _train(job: tuple) -> Path:
-    """One agent: (seed, cost, out, agent data, timesteps, env kwargs) -> its model.zip (trained unless it exists)."""
+    """One agent: (seed, cost, out, agent data, timesteps, env kwargs, conf file) -> its model.zip (trained unless it
+    exists)."""
     from .train import train
 
-    seed, cost, out, data, timesteps, env_kwargs = job
+    seed, cost, out, data, timesteps, env_kwargs, conf = job
     if (out / "model.zip").is_file():
         return out / "model.zip"
-    return train(seed=seed, out=out, dataset=data, timesteps=timesteps,
+    return train(seed=seed, out=out, dataset=data, timesteps=timesteps, conf=conf,
                  env_kwargs={**env_kwargs, "cost_per_second": cost}, progress_bar=False)
 
 
@@ -72,6 +73,8 @@ def main(argv: list[str] | None = None) -> dict:
                         help="training seeds at the costs other than the task's (default: %(default)s)")
     parser.add_argument("--timesteps", type=int, default=None, help="default: n_timesteps of the hyperparams")
     parser.add_argument("--episodes-per-handover", type=int, default=4)
+    parser.add_argument("--conf-file", type=Path, default=None,
+                        help="rl-zoo3 hyperparameters to train with (default: hyperparams/ppo.yml here)")
     parser.add_argument("--workers", type=int, default=2, help="agents trained at once, one CPU each")
     parser.add_argument("--executor", default="local", choices=EXECUTORS,
                         help="local processes, or Ray tasks (pip install 'nico-shake[scale]')")
@@ -92,7 +95,7 @@ def main(argv: list[str] | None = None) -> dict:
     if "cost_per_second" in extra:
         parser.error("--env-kwargs: the costs are --costs; the task's is the env's default")
     agent_data = args.agent_data or ensure_dataset(AGENT, args.data_root)
-    jobs = [(seed, cost, args.out / f"cost{cost:g}" / f"seed{seed}", agent_data, args.timesteps, extra)
+    jobs = [(seed, cost, args.out / f"cost{cost:g}" / f"seed{seed}", agent_data, args.timesteps, extra, args.conf_file)
             for cost in costs for seed in range(args.seeds if cost == TASK_COST else min(args.seeds, args.cost_seeds))]
     paths = list(ordered_map(_train, jobs, workers=args.workers, executor=args.executor, address=args.ray_address))
     datas = ([Path(p) for p in args.benchmark_data.split(",")] if args.benchmark_data else

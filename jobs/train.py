@@ -17,7 +17,7 @@ from pathlib import Path
 
 from .cli import parse_pairs
 from .data import AGENT, DATA_ROOT, DATASETS, SENSING_DATA_SEED, ensure_dataset
-from .zoo import ENV_ID, algo_kwargs, conf_file, normalize_kwargs, read_hyperparams
+from .zoo import ENV_ID, algo_kwargs, conf_file, env_wrapper, normalize_kwargs, read_hyperparams
 
 __all__ = ["main", "train"]
 
@@ -63,6 +63,7 @@ def train(
     conf = conf if conf is not None else conf_file(algo)
     params = {**read_hyperparams(conf, env_id), **(hyperparams or {})}
     kwargs_of_algo = algo_kwargs(algo, params)  # an unknown hyperparameter fails now, before any data is recorded
+    wrapper = env_wrapper(params)  # as rl-zoo3 does, on the training and the evaluation env alike
     yml_kwargs = params.pop("env_kwargs", None) or {}
     kwargs = {**yml_kwargs, **(env_kwargs or {}), "backend": backend}
     if backend == "replay":
@@ -83,7 +84,7 @@ def train(
     timesteps = timesteps or int(float(params.get("n_timesteps", 2e5)))
     policy = "MlpLstmPolicy" if algo == "recurrent-ppo" else params.get("policy", "MlpPolicy")
     vec_cls = SubprocVecEnv if backend == "sim" else DummyVecEnv  # sim is slow: one process per env
-    env = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=kwargs, vec_env_cls=vec_cls)
+    env = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=kwargs, vec_env_cls=vec_cls, wrapper_class=wrapper)
     normalize = normalize_kwargs(params)
     if normalize is not None:
         env = VecNormalize(env, gamma=params.get("gamma", 0.99), **normalize)
@@ -92,7 +93,7 @@ def train(
     callbacks = [CheckpointCallback(max(50_000 // n_envs, 1), str(out / "checkpoints"), name_prefix="model")]
     evaluation = None
     if not robot:  # evaluating on the robot would need a second robot
-        eval_env = make_vec_env(env_id, n_envs=1, seed=seed + 10_000, env_kwargs=kwargs)
+        eval_env = make_vec_env(env_id, n_envs=1, seed=seed + 10_000, env_kwargs=kwargs, wrapper_class=wrapper)
         if normalize is not None:  # statistics synced from the training env by EvalCallback
             eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
         evaluation = ShakeEvalCallback(eval_env, out, max(eval_freq // n_envs, 1), eval_episodes)

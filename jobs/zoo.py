@@ -7,10 +7,11 @@ from pathlib import Path
 
 import yaml
 
-__all__ = ["ENV_ID", "ZOO_KEYS", "algo_kwargs", "conf_file", "normalize_kwargs", "read_hyperparams"]
+__all__ = ["ENV_ID", "ZOO_KEYS", "algo_kwargs", "conf_file", "env_wrapper", "normalize_kwargs", "read_hyperparams"]
 
 ENV_ID = "NicoShake-v1"  # the env the main job trains
-ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "env_kwargs", "normalize")  # rl-zoo3's, not the algorithm's
+# rl-zoo3's keys, not the algorithm's
+ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "env_kwargs", "normalize", "env_wrapper")
 
 
 def conf_file(algo: str, folder: str | Path = "hyperparams") -> Path | None:
@@ -66,3 +67,28 @@ def normalize_kwargs(params: dict) -> dict | None:
     if value is False:
         return None
     return {} if value is True else dict(value)
+
+
+def env_wrapper(params: dict):
+    """rl-zoo3's ``env_wrapper``: ``module.Class``, or a list of them, each a name or ``{name: kwargs}``, applied in
+    order; a function of the env that wraps it (for ``make_vec_env``'s ``wrapper_class``), None when absent."""
+    import importlib
+
+    entries = params.get("env_wrapper")
+    if entries is None:
+        return None
+    wrappers = []
+    for entry in entries if isinstance(entries, list) else [entries]:
+        name, kwargs = next(iter(entry.items())) if isinstance(entry, dict) else (entry, {})
+        module, _, cls = name.rpartition(".")
+        try:
+            wrappers.append((getattr(importlib.import_module(module), cls), kwargs or {}))
+        except (ImportError, AttributeError, ValueError) as exc:
+            raise ValueError(f"env_wrapper {name!r}: not a class this job can import ({exc})") from None
+
+    def wrap(env):
+        for cls, kwargs in wrappers:
+            env = cls(env, **kwargs)
+        return env
+
+    return wrap

@@ -6,7 +6,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-__all__ = ["ContinuousShake"]
+from .capsules import MATERIALS
+
+__all__ = ["BeliefNoise", "ContinuousShake"]
 
 
 class ContinuousShake(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
@@ -34,3 +36,43 @@ class ContinuousShake(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
             return 0
         wanted = (action[1:].astype(np.float64) + 1) / 2
         return 1 + int(np.argmin(np.sum((self._unit_grid - wanted) ** 2, axis=1)))
+
+
+class BeliefNoise(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
+    """Training-time augmentation: the observed material belief perturbed in log-odds by N(0, ``sigma``^2).
+
+    Replayed clips give every grasp the same few exact beliefs, so a policy can learn those values of its training
+    grasps instead of what they mean; perturbing them hides the exact values and keeps their sense. Observation
+    entries 0-9 (the probabilities) are renormalised, and NicoShake-v1's entropy (entry 16) follows them; the
+    rest is left as it is. The noise comes from a Generator seeded with the seed the env is reset with.
+    """
+
+    def __init__(self, env: gym.Env, sigma: float = 0.5) -> None:
+        from .envs import NicoShakeEnvV1
+        from .envs.shake_v0 import N_OBS
+
+        gym.utils.RecordConstructorArgs.__init__(self, sigma=sigma)
+        gym.ObservationWrapper.__init__(self, env)
+        if not sigma >= 0:
+            raise ValueError(f"sigma must be at least 0, got {sigma!r}")
+        self.sigma = float(sigma)
+        self._entropy_at = N_OBS if isinstance(env.unwrapped, NicoShakeEnvV1) else None
+        self._rng = np.random.default_rng(0)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        return super().reset(seed=seed, options=options)
+
+    def observation(self, observation: np.ndarray) -> np.ndarray:
+        if self.sigma == 0:
+            return observation
+        obs = np.array(observation, dtype=np.float32)
+        n = len(MATERIALS)
+        logits = np.log(np.maximum(obs[:n], 1e-6)) + self.sigma * self._rng.standard_normal(n)
+        p = np.exp(logits - logits.max())
+        p /= p.sum()
+        obs[:n] = p
+        if self._entropy_at is not None:
+            obs[self._entropy_at] = -np.sum(p * np.log(np.maximum(p, 1e-12))) / np.log(n)
+        return obs

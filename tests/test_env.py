@@ -376,3 +376,22 @@ def test_replayed_clips_embeddings_are_kept_beside_the_dataset_for_the_next_proc
     monkeypatch.setattr(SensingCore, "encode", lambda *a, **k: pytest.fail("a kept clip was encoded again"))
     again = _make("replay", data)
     assert _same(first, _rollout(again, 3, [1, 5, 9, 0]))
+
+
+def test_belief_noise_perturbs_only_the_belief_and_keeps_its_sense(dataset):
+    from nico_shake_env.wrappers import BeliefNoise
+
+    clean = _make("replay", dataset, "NicoShake-v1").unwrapped
+    noisy = BeliefNoise(_make("replay", dataset, "NicoShake-v1").unwrapped, sigma=0.5)
+    _strict(gym_check_env, noisy, skip_render_check=True, allowed=("We recommend using the raw environment",))
+    runs = [_rollout(env, 7, [3, 3, 0]) for env in (clean, noisy, noisy)]
+    assert _same(runs[1], runs[2])  # the same seed, the same noise
+    for (c, *_), (n, *_) in zip(runs[0], runs[1], strict=True):
+        assert np.sum(n[:10]) == pytest.approx(1.0, abs=1e-5) and not np.allclose(n[:10], c[:10])
+        assert np.array_equal(n[10:16], c[10:16]) and np.array_equal(n[17:], c[17:])  # weight, counts, movement
+        p = n[:10].astype(np.float64)
+        assert n[16] == pytest.approx(-np.sum(p * np.log(np.maximum(p, 1e-12))) / np.log(10), abs=1e-5)
+    last_clean, last_noisy = runs[0][-2][0], runs[1][-2][0]
+    if last_clean[:10].max() > 0.99:  # a sure belief stays sure of the same material
+        assert np.argmax(last_noisy[:10]) == np.argmax(last_clean[:10])
+    assert _same(_rollout(BeliefNoise(clean, sigma=0.0), 7, [3, 3, 0]), runs[0])

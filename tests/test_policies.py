@@ -262,6 +262,15 @@ def test_normalized_training_saves_its_statistics_and_the_policy_applies_them(da
     assert policy._normalize is not None and policy.act(obs, info) == int(expected)
     with pytest.raises(ValueError, match="trained with action_space"):
         policy.check_spaces(_env(dataset, shake_budget=8, counts=(1,)))
+    noisy = train_main(["--dataset", str(dataset), "--timesteps", "256", "--n-envs", "1", "--out", str(tmp_path / "n"),
+                        "--eval-freq", "256", "--no-progress", "--env-kwargs", f"capsules={list(CAPS)!r}",
+                        "--hyperparams", "n_steps=128", "batch_size=64",
+                        "env_wrapper=[{'nico_shake_env.wrappers.BeliefNoise': {'sigma': 0.3}}]"])
+    config = json.loads((noisy.parent / "config.json").read_text())
+    assert config["hyperparams"]["env_wrapper"] == [{"nico_shake_env.wrappers.BeliefNoise": {"sigma": 0.3}}]
+    with pytest.raises(ValueError, match="env_wrapper 'nico_shake_env.wrappers.Nope': not a class"):
+        train_main(["--dataset", str(dataset), "--out", str(tmp_path / "x"), "--hyperparams",
+                    "env_wrapper=nico_shake_env.wrappers.Nope"])
     with pytest.raises(ValueError, match=r"\['n_stepz'\] are not arguments of ppo"):
         train_main(["--dataset", str(dataset), "--out", str(tmp_path / "x"), "--hyperparams", "n_stepz=3"])
 
