@@ -2,7 +2,7 @@
 the trade-off over shaking costs.
 
     python -m jobs.sweep --seeds 5 --data-seeds 2 [--costs 0.05,0.1,0.2] [--timesteps N] [--workers 2]
-                         [--executor ray [--ray-address ADDR]]
+                         [--conf-file YML] [--executor ray [--ray-address ADDR]]
 
 Trains one agent per (shaking cost, training seed) on the plan's agent data (resumable: a seed whose
 ``model.zip`` exists is not trained again), chooses the rules once on the agent's data at the task's cost (the

@@ -33,6 +33,7 @@ def weights_key(core) -> str:
 
 
 def cache_file(dataset_root: str | Path, weights: str, manifest_sha256: str) -> Path:
+    """Where the embeddings of ``weights`` for a dataset of this manifest are kept."""
     return Path(dataset_root) / "embeddings" / f"{weights[:16]}-{manifest_sha256[:16]}.npz"
 
 
