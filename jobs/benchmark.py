@@ -225,6 +225,20 @@ def _replay_env(data: Path, **kwargs):
     return env
 
 
+def _plan(env, episodes: int, seed: int) -> list[tuple[str, int, int]]:
+    """Every recorded hand-over of every capsule of ``env``'s dataset, ``episodes`` times: [(capsule, hand-over,
+    seed)]."""
+    return schedule(env.unwrapped.capsule_ids, episodes, seed=seed, handovers=env.unwrapped.backend.handovers)
+
+
+def _learned(env, models: dict[str, Path]) -> list[LearnedPolicy]:
+    """The policies of ``models`` ({name: model.zip}), each checked against ``env``'s spaces."""
+    policies = [LearnedPolicy(path, name=name) for name, path in models.items()]
+    for policy in policies:
+        policy.check_spaces(env)
+    return policies
+
+
 def _check_benchmark_data(env, data: Path, agent_data: Path) -> None:
     """Refuse a benchmark that would flatter: clips heard twice in an episode, the core's or the agent's clips."""
     backend = env.unwrapped.backend
@@ -251,7 +265,7 @@ def choose_rules(agent_data: Path, task: dict, *, noise_gain: float = 0.0, capsu
     hand-over per capsule leave it out of the choice.
     """
     env = _replay_env(agent_data, noise_gain=noise_gain, capsules=capsules, **task)
-    plan = schedule(env.unwrapped.capsule_ids, episodes, seed=seed, handovers=env.unwrapped.backend.handovers)
+    plan = _plan(env, episodes, seed)
     confusions = fit_confusions(env, plan)
     policies = rules(env, confusions)
     infogain = next(p for p in policies if isinstance(p, InfoGainPolicy))
@@ -273,12 +287,8 @@ def on_training_data(agent_data: Path, task: dict, models: dict[str, Path], *, n
     """Each model of ``models`` on the agent's training data, on the episodes :func:`choose_rules` plays there:
     beside its row on the benchmark, how much of what it learnt holds on grasps it never heard. Rows by name."""
     env = _replay_env(agent_data, noise_gain=noise_gain, capsules=capsules, **task)
-    plan = schedule(env.unwrapped.capsule_ids, episodes, seed=seed, handovers=env.unwrapped.backend.handovers)
-    rows = {}
-    for name, path in models.items():
-        learned = LearnedPolicy(path, name=name)
-        learned.check_spaces(env)
-        rows[name] = summarise(learned, rollout(learned, env, plan))
+    plan = _plan(env, episodes, seed)
+    rows = {p.name: summarise(p, rollout(p, env, plan)) for p in _learned(env, models)}
     env.close()
     return rows
 
@@ -290,12 +300,8 @@ def measure(data: Path, agent_data: Path, task: dict, confusions: dict, models: 
     Returns (rows by name, episodes by name, the plan of (capsule, hand-over, seed))."""
     env = _replay_env(data, noise_gain=noise_gain, capsules=capsules, **task)
     _check_benchmark_data(env, data, agent_data)
-    plan = schedule(env.unwrapped.capsule_ids, episodes, seed=seed, handovers=env.unwrapped.backend.handovers)
-    policies = rules(env, confusions)
-    for name, path in models.items():
-        learned = LearnedPolicy(path, name=name)
-        learned.check_spaces(env)
-        policies.append(learned)
+    plan = _plan(env, episodes, seed)
+    policies = rules(env, confusions) + _learned(env, models)
     rows, runs = play(env, policies, plan)
     env.close()
     return rows, runs, plan
