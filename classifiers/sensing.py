@@ -15,7 +15,7 @@ from nico_shake_env.capsules import CAPSULES, MATERIALS
 
 from .checkpoint import load_checkpoint, load_network, save_checkpoint
 from .features import FeatureSettings, mfcc
-from .networks import StreamingNet
+from .networks import LOG_STD_RANGE, StreamingNet
 
 __all__ = ["DEFAULT_CHECKPOINT", "TRAIN_DEFAULT_COMMAND", "Belief", "SensingCore"]
 
@@ -86,7 +86,8 @@ class SensingCore:
         self.features = features
         self.labels = tuple(labels)
         self.fingerprint = dict(fingerprint or {})
-        self._state: torch.Tensor | None = None
+        self._integrator = _Integrator(model)
+        self._state: np.ndarray | None = None
         self._shakes = 0
 
     # ---- persistence -------------------------------------------------------------------------------------
@@ -144,10 +145,9 @@ class SensingCore:
 
     def update_encoded(self, embedding: torch.Tensor) -> Belief:
         """:meth:`update` from a shake's embedding (from :meth:`encode`)."""
-        with torch.inference_mode():
-            self._state, logits, mean_z, log_std_z = self.model.step(embedding[None], self._state)
+        self._state, heads = self._integrator.step(embedding.numpy(), self._state)
         self._shakes += 1
-        return self._to_belief(logits[0], mean_z[0], log_std_z[0], self._shakes)
+        return self._to_belief(*heads, self._shakes)
 
     def predict_offline(self, clips: list[np.ndarray], sample_rate: int = 48_000) -> Belief:
         """The belief after hearing ``clips`` in order, computed at once (does not touch the streaming state)."""
@@ -157,17 +157,49 @@ class SensingCore:
         lengths = torch.tensor([len(f) for f in feats])
         x = torch.nn.utils.rnn.pad_sequence(feats, batch_first=True)
         with torch.inference_mode():
-            emb = self.model.encode(x, lengths)
-            state = None
-            for i in range(len(feats)):
-                state, logits, mean_z, log_std_z = self.model.step(emb[i: i + 1], state)
-        return self._to_belief(logits[0], mean_z[0], log_std_z[0], len(clips))
+            emb = self.model.encode(x, lengths).numpy()
+        state = None
+        for e in emb:
+            state, heads = self._integrator.step(e, state)
+        return self._to_belief(*heads, len(clips))
 
-    def _to_belief(self, logits: torch.Tensor, mean_z: torch.Tensor, log_std_z: torch.Tensor,
-                   shakes: int) -> Belief:
-        probs = torch.softmax(logits.double(), dim=-1).numpy().astype(np.float32)
+    def _to_belief(self, logits: np.ndarray, weight_g: float, weight_std_g: float, shakes: int) -> Belief:
+        z = logits.astype(np.float64)
+        e = np.exp(z - z.max())
+        probs = (e / e.sum()).astype(np.float32)
         probs /= probs.sum()
-        scale = self.model.scale
-        mean_g = float(scale.to_grams(mean_z))
-        std_g = float(scale.std_g) * math.exp(float(log_std_z))
-        return Belief(probs=probs, weight_g=max(mean_g, 0.0), weight_std_g=std_g, shakes=shakes)
+        return Belief(probs=probs, weight_g=max(weight_g, 0.0), weight_std_g=weight_std_g, shakes=shakes)
+
+
+class _Integrator:
+    """:meth:`StreamingNet.step` and the weight in grams for one episode, in numpy on views of the network's
+    parameters and weight scale (so training or loading weights in place shows here): a shake costs about
+    0.12 ms here, where the torch call costs 0.6 ms, and the env makes one per shake.
+
+    ``step(embedding (E,), state (H,) or None) -> (state (H,), (logits (C,), weight_g, weight_std_g))``,
+    float32 as the network's.
+    """
+
+    def __init__(self, model: StreamingNet) -> None:
+        def view(t: torch.Tensor) -> np.ndarray:
+            return t.detach().numpy()
+
+        cell, heads, scale = model.integrator, model.heads, model.scale
+        self._w_ih, self._w_hh, self._b_ih, self._b_hh = map(view, (cell.weight_ih, cell.weight_hh, cell.bias_ih,
+                                                                    cell.bias_hh))
+        self._w_material, self._b_material = view(heads.material.weight), view(heads.material.bias)
+        self._w_weight, self._b_weight = view(heads.weight.weight), view(heads.weight.bias)
+        self._mean_g, self._std_g = view(scale.mean_g), view(scale.std_g)
+
+    def step(self, embedding: np.ndarray, state: np.ndarray | None):
+        n_hidden = self._w_hh.shape[1]
+        h = np.zeros(n_hidden, np.float32) if state is None else state
+        gi = self._w_ih @ embedding + self._b_ih  # torch's gate order: reset, update, new
+        gh = self._w_hh @ h + self._b_hh
+        r, z = (1.0 / (1.0 + np.exp(-(gi[: 2 * n_hidden] + gh[: 2 * n_hidden])))).reshape(2, n_hidden)
+        h = (1.0 - z) * np.tanh(gi[2 * n_hidden:] + r * gh[2 * n_hidden:]) + z * h
+        mean_z, log_std_z = (float(v) for v in self._w_weight @ h + self._b_weight)
+        log_std_z = min(max(log_std_z, LOG_STD_RANGE[0]), LOG_STD_RANGE[1])
+        std_g = float(self._std_g)
+        return h, (self._w_material @ h + self._b_material, float(self._mean_g) + std_g * mean_z,
+                   std_g * math.exp(log_std_z))

@@ -148,6 +148,24 @@ def test_streaming_equals_offline():
     np.testing.assert_allclose(core.update(clips[0]).probs, core.predict_offline(clips[:1]).probs, atol=1e-5)
 
 
+def test_the_cores_beliefs_are_the_networks_heads_after_every_shake_even_for_weights_loaded_in_place():
+    core = _untrained_core(seed=0)
+    trained = StreamingNet(core.features.n_features)  # other weights, as a training run or a checkpoint gives
+    trained.scale.fit(torch.tensor([3.0, 9.0, 30.0]))
+    core.model.load_state_dict(trained.state_dict())
+    clips = [_noise_clip(n, seed=i) for i, n in enumerate([30_000, 48_000, 24_000])]
+    feats = [torch.from_numpy(core.frames(c)) for c in clips]
+    x = torch.nn.utils.rnn.pad_sequence(feats, batch_first=True)[None]  # one sequence of 3 shakes
+    with torch.inference_mode():
+        logits, mean_z, log_std_z = trained(x, torch.tensor([[len(f) for f in feats]]), torch.tensor([3]))
+    core.reset()
+    for k, clip in enumerate(clips):
+        belief = core.update(clip)
+        np.testing.assert_allclose(belief.probs, torch.softmax(logits[0, k], -1).numpy(), atol=1e-5)
+        assert belief.weight_g == pytest.approx(max(float(trained.scale.to_grams(mean_z[0, k])), 0.0), abs=1e-4)
+        assert belief.weight_std_g == pytest.approx(float(trained.scale.std_g * log_std_z[0, k].exp()), rel=1e-5)
+
+
 def test_core_takes_any_label_set_and_says_which():
     s = FeatureSettings()
     labels = ("brass", "screws", "spheres")
