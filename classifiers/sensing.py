@@ -90,6 +90,13 @@ class SensingCore:
         self._state: np.ndarray | None = None
         self._shakes = 0
 
+    def __getstate__(self) -> dict:  # a copy's integrator must view the copy's weights, not the original's
+        return {k: v for k, v in self.__dict__.items() if k != "_integrator"}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._integrator = _Integrator(self.model)
+
     # ---- persistence -------------------------------------------------------------------------------------
     @classmethod
     def load(cls, path: str | Path, features: FeatureSettings | None = None) -> SensingCore:

@@ -60,8 +60,11 @@ def ensure_dataset(planned: PlannedDataset, root: str | Path = DATA_ROOT, *, wor
     A folder recorded by another simulator version or protocol is moved aside (to ``<name>.old-<n>``, never
     deleted) and recorded again, so stale data never stop the main job. The recorder runs in a child process,
     so the process that trains or benchmarks on the replayed clips never loads the simulator (MuJoCo and the
-    synthesis, about 70 MiB of its 1.5 GiB budget).
+    synthesis, about 70 MiB of its 1.5 GiB budget). Then the shipped core's embeddings of its clips are computed
+    on ``workers`` processes and kept beside it (:func:`nico_shake_env.envs.embeddings.fill`), so the replay envs
+    that train and benchmark on it never wait for an encoding.
     """
+    from nico_shake_env.envs import embeddings
     from nico_shake_env.record import record
 
     path = planned.path(root)
@@ -77,6 +80,7 @@ def ensure_dataset(planned: PlannedDataset, root: str | Path = DATA_ROOT, *, wor
     child.join()
     if child.exitcode != 0:
         raise RuntimeError(f"recording {path} failed (exit code {child.exitcode}); the recorder's error is above")
+    embeddings.fill(path, workers=workers)
     return path
 
 

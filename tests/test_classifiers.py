@@ -149,7 +149,10 @@ def test_streaming_equals_offline():
 
 
 def test_the_cores_beliefs_are_the_networks_heads_after_every_shake_even_for_weights_loaded_in_place():
-    core = _untrained_core(seed=0)
+    import copy
+
+    original = _untrained_core(seed=0)
+    core = copy.deepcopy(original)  # as every env of a vector env gets its own
     trained = StreamingNet(core.features.n_features)  # other weights, as a training run or a checkpoint gives
     trained.scale.fit(torch.tensor([3.0, 9.0, 30.0]))
     core.model.load_state_dict(trained.state_dict())
@@ -164,6 +167,8 @@ def test_the_cores_beliefs_are_the_networks_heads_after_every_shake_even_for_wei
         np.testing.assert_allclose(belief.probs, torch.softmax(logits[0, k], -1).numpy(), atol=1e-5)
         assert belief.weight_g == pytest.approx(max(float(trained.scale.to_grams(mean_z[0, k])), 0.0), abs=1e-4)
         assert belief.weight_std_g == pytest.approx(float(trained.scale.std_g * log_std_z[0, k].exp()), rel=1e-5)
+    original.reset()
+    assert not np.allclose(original.update(clips[0]).probs, torch.softmax(logits[0, 0], -1).numpy(), atol=1e-3)
 
 
 def test_core_takes_any_label_set_and_says_which():

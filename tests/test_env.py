@@ -378,6 +378,31 @@ def test_replayed_clips_embeddings_are_kept_beside_the_dataset_for_the_next_proc
     assert _same(first, _rollout(again, 3, [1, 5, 9, 0]))
 
 
+def test_a_datasets_embeddings_filled_on_two_workers_are_what_the_env_would_encode(dataset, tmp_path, monkeypatch):
+    import shutil
+
+    import torch
+
+    from classifiers import SensingCore
+    from nico_shake_env.envs import embeddings
+
+    data = shutil.copytree(dataset, tmp_path / "data", ignore=shutil.ignore_patterns("embeddings"))
+    for name in ("_STORES", "_ON_DISK"):
+        monkeypatch.setattr(embeddings, name, {})
+    lazy = _make("replay", data)
+    heard = _rollout(lazy, 4, [2, 6, 0])  # encoded one by one as they are heard, kept only in this process
+    lazily = dict(embeddings.store(lazy.unwrapped._weights))
+    for name in ("_STORES", "_ON_DISK"):  # a new process, with the dataset filled on 2 workers
+        monkeypatch.setattr(embeddings, name, {})
+    kept = embeddings.fill(data, workers=2)
+    with np.load(kept) as saved:
+        assert sorted(saved["clip_ids"]) == sorted(r.clip_id for r in lazy.unwrapped.backend.dataset.rows)
+    filled = embeddings.store(lazy.unwrapped._weights)
+    assert lazily and all(torch.equal(filled[k], v) for k, v in lazily.items())
+    monkeypatch.setattr(SensingCore, "encode", lambda *a, **k: pytest.fail("a filled clip was encoded again"))
+    assert _same(heard, _rollout(_make("replay", data), 4, [2, 6, 0]))
+    assert embeddings.fill(data, workers=2) == kept  # nothing missing: nothing encoded
+
 def test_belief_noise_perturbs_only_the_belief_and_keeps_its_sense(dataset):
     from nico_shake_env.wrappers import BeliefNoise
 

@@ -5,7 +5,8 @@ weights is computed once (:meth:`classifiers.SensingCore.encode`, about 12 ms a 
 the GRU) and shared by every env of the process. :func:`store` also reads and :func:`save` writes them to
 ``<dataset>/embeddings/<weights sha256[:16]>-<manifest sha256[:16]>.npz``, so the next process (the benchmark
 after training, every agent of a sweep) starts with them. Both names are content hashes: other weights or a
-dataset grown or re-recorded in the same folder never read another's embeddings.
+dataset grown or re-recorded in the same folder never read another's embeddings. :func:`fill` computes a whole
+dataset's on several processes at once (the data plan's, right after recording them).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-__all__ = ["cache_file", "save", "store", "weights_key"]
+__all__ = ["cache_file", "fill", "save", "store", "weights_key"]
 
 _STORES: dict[str, dict[str, torch.Tensor]] = {}  # weights sha256 -> clip key -> embedding (E,)
 _ON_DISK: dict[Path, int] = {}  # cache file -> how many embeddings it holds (read or written by this process)
@@ -73,3 +74,35 @@ def save(weights: str, dataset_root: str | Path, manifest_sha256: str) -> None:
         warnings.warn(f"shake embeddings not kept in {path}: {exc}", stacklevel=2)
         return
     _ON_DISK[path] = len(ids)
+
+
+def fill(dataset_root: str | Path, *, workers: int = 2) -> Path:
+    """Compute the shipped core's embeddings of every clip of a dataset not yet in its cache file, on ``workers``
+    processes, and keep them there; returns the cache file. The same as an env would compute one by one."""
+    from classifiers import SensingCore
+
+    from ..dataset import open_dataset
+    from ..parallel import ordered_map
+
+    dataset = open_dataset(dataset_root)
+    weights, sha = weights_key(SensingCore.load_default()), dataset.manifest_sha256
+    known = store(weights, dataset.root, sha)
+    missing = [i for i, row in enumerate(dataset.rows) if f"{sha[:16]}/{row.clip_id}" not in known]
+    chunks = [(str(dataset.root), part) for part in np.array_split(missing, max(workers, 1)) if len(part)]
+    for part, vectors in zip((p for _, p in chunks), ordered_map(_encode, chunks, workers=workers), strict=True):
+        for i, vector in zip(part, vectors, strict=True):
+            known[f"{sha[:16]}/{dataset.rows[i].clip_id}"] = torch.from_numpy(vector)
+    save(weights, dataset.root, sha)
+    return cache_file(dataset.root, weights, sha)
+
+
+def _encode(job: tuple[str, np.ndarray]) -> np.ndarray:
+    """A worker's part of :func:`fill`: the shipped core's embeddings (n, E) of the dataset's rows ``job[1]``."""
+    from classifiers import SensingCore
+
+    from ..dataset import open_dataset
+
+    torch.set_num_threads(1)
+    root, rows = job
+    core, dataset = SensingCore.load_default(), open_dataset(root)
+    return np.stack([core.encode(dataset.audio(int(i)), dataset.sample_rate).numpy() for i in rows])
