@@ -5,7 +5,7 @@
 # the simulator itself (about 10 steps/s instead of thousands).
 NicoShake-v1: &nicoshake
   n_envs: 4
-  n_timesteps: !!float 1e5  # what the 2-core machine trains in about 7 minutes (the sweep measured it)
+  n_timesteps: !!float 1e5  # 2.2 minutes on one core of the 2-core machine, its clips' embeddings computed beforehand
   policy: 'MlpPolicy'
   n_steps: 256
   batch_size: 256

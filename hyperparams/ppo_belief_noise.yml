@@ -4,7 +4,7 @@
 # Measured on 4 grasps, 5 seeds x data seeds 3 and 4: no gain (0.647 [0.627, 0.667] against 0.651 without it).
 NicoShake-v1: &nicoshake
   n_envs: 4
-  n_timesteps: !!float 1e5  # what the 2-core machine trains in about 7 minutes (the sweep measured it)
+  n_timesteps: !!float 1e5  # 2.2 minutes on one core of the 2-core machine, its clips' embeddings computed beforehand
   policy: 'MlpPolicy'
   env_wrapper:
     - nico_shake_env.wrappers.BeliefNoise:
