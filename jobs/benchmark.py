@@ -47,8 +47,8 @@ from .data import AGENT, BENCHMARK, DATA_ROOT, ensure_dataset
 from .plots import benchmark_plots
 from .stats import paired_bootstrap
 
-__all__ = ["THRESHOLDS", "agent_env_kwargs", "choose_rules", "main", "measure", "movement_headroom",
-           "on_training_data", "paired", "play", "report", "rules", "summarise", "verdict", "write"]
+__all__ = ["THRESHOLDS", "agent_env_kwargs", "choose_rules", "learned_rows", "main", "measure", "movement_headroom",
+           "paired", "play", "report", "rules", "summarise", "verdict", "write"]
 
 THRESHOLDS = (0.5, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99)
 
@@ -282,11 +282,12 @@ def choose_rules(agent_data: Path, task: dict, *, noise_gain: float = 0.0, capsu
     return confusions, {"name": best, "chosen_on": "agent-train", "mean_return_there": rows[best]["mean_return"]}
 
 
-def on_training_data(agent_data: Path, task: dict, models: dict[str, Path], *, noise_gain: float = 0.0,
-                     capsules=None, episodes: int = 4, seed: int = 1) -> dict[str, dict]:
-    """Each model of ``models`` on the agent's training data, on the episodes :func:`choose_rules` plays there:
-    beside its row on the benchmark, how much of what it learnt holds on grasps it never heard. Rows by name."""
-    env = _replay_env(agent_data, noise_gain=noise_gain, capsules=capsules, **task)
+def learned_rows(data: Path, task: dict, models: dict[str, Path], *, noise_gain: float = 0.0, capsules=None,
+                 episodes: int = 4, seed: int = 1) -> dict[str, dict]:
+    """Each model of ``models`` alone on every hand-over of ``data``, ``episodes`` times (with ``seed``, the
+    episodes :func:`choose_rules` plays on the agent's data): the agents on their own training data (how much of
+    what they learnt holds on grasps they never heard), or on validation data (the search). Rows by name."""
+    env = _replay_env(data, noise_gain=noise_gain, capsules=capsules, **task)
     plan = _plan(env, episodes, seed)
     rows = {p.name: summarise(p, rollout(p, env, plan)) for p in _learned(env, models)}
     env.close()

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from nico_shake_env.parallel import EXECUTORS, ordered_map
 
-from .benchmark import choose_rules, measure, on_training_data, report
+from .benchmark import choose_rules, learned_rows, measure, report
 from .cli import parse_pairs
 from .data import AGENT, BENCHMARK, DATA_ROOT, PlannedDataset, ensure_dataset
 from .plots import pareto_plot
@@ -105,7 +105,7 @@ def main(argv: list[str] | None = None) -> dict:
             "cost_per_second": TASK_COST}
     confusions, best_rule = choose_rules(agent_data, task, episodes=args.episodes_per_handover, seed=1)
     claimed = {n: p for n, p in models.items() if n.startswith(f"learned@cost{TASK_COST:g}/")}
-    there = on_training_data(agent_data, task, claimed, episodes=args.episodes_per_handover, seed=1)
+    there = learned_rows(agent_data, task, claimed, episodes=args.episodes_per_handover, seed=1)
     runs, fronts = [], None
     for k, data in enumerate(datas):
         rows, episodes, plan = measure(data, agent_data, task, confusions, models, episodes=args.episodes_per_handover)

@@ -325,3 +325,31 @@ def test_rules_read_off_one_trajectory_equal_their_own_rollouts(dataset):
         assert shared[policy.name] == rollout(policy, env, plan), policy.name  # the same episodes, to the bit
     with pytest.raises(ValueError, match="not only"):
         rollout_one_movement([FixedPolicy(env, 2, ShakeCommand(0.0, 1.0))], env, plan, command)
+
+
+def test_the_agent_search_scores_each_trial_on_the_validation_data_and_writes_a_yml_that_trains(dataset, agent_data,
+                                                                                                tmp_path, capsys):
+    from jobs.benchmark import learned_rows
+    from jobs.search import main as search_main
+    from jobs.zoo import algo_kwargs, read_hyperparams
+
+    def argv(validation=dataset):
+        return ["--trials", "2", "--timesteps", "256", "--workers", "1", "--agent-data", str(agent_data),
+                "--validation-data", str(validation), "--episodes-per-handover", "1", "--out", str(tmp_path),
+                "--env-kwargs", f"shake_budget={BUDGET}"]
+
+    result = search_main(argv())
+    trials = result["trials"]
+    assert [t["number"] for t in trials] == [0, 1] and trials[0]["hyperparams"] != trials[1]["hyperparams"]
+    task = {"env_id": "nico_shake_env:NicoShake-v1", "shake_budget": BUDGET, "cost_per_second": 0.05}
+    replayed = learned_rows(dataset, task, {"learned": tmp_path / "trials" / "1" / "model.zip"}, episodes=1)
+    assert trials[1]["value"] == pytest.approx(replayed["learned"]["mean_return"])  # the score is a replay of it
+    best = max(trials, key=lambda t: t["value"])
+    assert result["best"]["number"] == best["number"]
+    params = read_hyperparams(tmp_path / "best.yml")
+    assert {k: params[k] for k in best["hyperparams"]} == best["hyperparams"] and params["n_envs"] == 4
+    algo_kwargs("ppo", params)  # what train_agent.py --conf-file OUT/best.yml reads
+    assert search_main(argv())["trials_per_worker"] == [0]  # resumed: the study holds its 2 trials
+    with pytest.raises(SystemExit):
+        search_main(argv(validation=agent_data))
+    assert "the agent's training data cannot validate it" in capsys.readouterr().err

@@ -1,0 +1,184 @@
+"""``python -m jobs.search``: Optuna's TPE over PPO's hyperparameters, each trial an agent scored on validation data.
+
+    python -m jobs.search --trials 24 --validation-data data/benchmark,data/benchmark-1 [--timesteps N]
+                          [--workers 2] [--agent-data DIR] [--conf-file YML] [--out runs/search]
+
+Each trial trains one agent on the agent's data (the yml's hyperparameters with the trial's values, its seed the
+trial's number) and scores it by its mean return at the task's cost on every hand-over of the validation datasets,
+4 episodes each: grasps neither the agent nor the sensing core heard, as on a benchmark, but not the benchmark's.
+A dataset that chose hyperparameters validates from then on; the claim is measured on benchmark data recorded
+afterwards (``python -m jobs.sweep --conf-file OUT/best.yml --benchmark-data ...``).
+
+``W`` workers run trials at once on one Optuna journal file, ``OUT/search.journal`` (resumable), as
+:mod:`classifiers.tpe` does; with ``W > 1`` the search is not reproducible trial for trial. Writes
+``OUT/search.json`` (every trial's values and score, and the best), ``OUT/best.yml`` (the yml's entry with the best
+trial's values, for ``--conf-file``) and each trial's agent in ``OUT/trials/<number>/``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from nico_shake_env.parallel import ordered_map
+
+from .cli import parse_pairs
+from .data import AGENT, DATA_ROOT, ensure_dataset
+from .zoo import ENV_ID, conf_file, read_hyperparams
+
+__all__ = ["SearchJob", "main", "run_search_worker", "suggest"]
+
+NET_ARCHS = ("dict(net_arch=[32, 32])", "dict(net_arch=[64, 64])", "dict(net_arch=[128, 128])",
+             "dict(net_arch=[256, 256])")
+
+
+def suggest(trial) -> dict:
+    """The trial's PPO hyperparameters, in rl-zoo3's notation (``lin_`` schedules, ``policy_kwargs`` as text)."""
+    return {
+        "learning_rate": f"lin_{trial.suggest_float('learning_rate', 1e-4, 2e-3, log=True):.3g}",
+        "n_steps": trial.suggest_categorical("n_steps", [128, 256, 512]),
+        "batch_size": trial.suggest_categorical("batch_size", [64, 128, 256]),  # divides n_steps x 4 envs
+        "n_epochs": trial.suggest_categorical("n_epochs", [3, 5, 10, 20]),
+        "ent_coef": trial.suggest_float("ent_coef", 1e-4, 0.05, log=True),
+        "gamma": trial.suggest_categorical("gamma", [0.9, 0.95, 0.99, 1.0]),
+        "gae_lambda": trial.suggest_categorical("gae_lambda", [0.8, 0.9, 0.95, 1.0]),
+        "clip_range": trial.suggest_categorical("clip_range", [0.1, 0.2, 0.3]),
+        "policy_kwargs": trial.suggest_categorical("policy_kwargs", NET_ARCHS),
+    }
+
+
+@dataclass(frozen=True)
+class SearchJob:
+    """One worker's share of a search: where the agents train and are scored, and the shared study."""
+
+    agent_data: str
+    validation: tuple[str, ...]
+    conf: str | None
+    timesteps: int | None
+    env_kwargs: dict  # the task's arguments (the shaking cost among them), for training and scoring alike
+    episodes: int
+    out: str
+    journal: str  # the Optuna journal file every worker shares
+    n_trials: int  # the search's total
+    seed: int
+    worker: int
+
+
+def _storage(journal: str):
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    return JournalStorage(JournalFileBackend(journal))
+
+
+def _score(job: SearchJob, model: Path) -> list[float]:
+    """The agent's mean return on each validation dataset."""
+    from .benchmark import learned_rows
+
+    task = {"env_id": f"nico_shake_env:{ENV_ID}", **{k: v for k, v in job.env_kwargs.items() if k != "capsules"}}
+    return [learned_rows(Path(v), task, {"learned": model}, episodes=job.episodes)["learned"]["mean_return"]
+            for v in job.validation]
+
+
+def run_search_worker(job: SearchJob) -> int:
+    """Run trials of the shared study until it holds ``job.n_trials`` finished or running ones; returns how many
+    this worker ran."""
+    import optuna
+    from optuna.study import MaxTrialsCallback
+    from optuna.trial import TrialState
+
+    from .train import train
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    seed = int(np.random.SeedSequence([job.seed, job.worker]).generate_state(1)[0])
+    study = optuna.load_study(study_name="agent", storage=_storage(job.journal),
+                              sampler=optuna.samplers.TPESampler(seed=seed, constant_liar=True))
+    counted = (TrialState.COMPLETE, TrialState.RUNNING)
+    ran = 0
+
+    def objective(trial) -> float:
+        nonlocal ran
+        params = suggest(trial)
+        model = train(seed=trial.number, out=Path(job.out) / "trials" / str(trial.number), dataset=job.agent_data,
+                      timesteps=job.timesteps, conf=job.conf, hyperparams=params, env_kwargs=job.env_kwargs,
+                      progress_bar=False)
+        scores = _score(job, model)
+        trial.set_user_attr("hyperparams", params)
+        trial.set_user_attr("mean_return_by_dataset", scores)
+        ran += 1
+        return float(np.mean(scores))
+
+    if len(study.get_trials(deepcopy=False, states=counted)) < job.n_trials:
+        study.optimize(objective, callbacks=[MaxTrialsCallback(job.n_trials, states=counted)])
+    return ran
+
+
+def main(argv: list[str] | None = None) -> dict:
+    import optuna
+    import torch
+    from optuna.trial import TrialState
+
+    import nico_shake_env  # noqa: F401  (registers the envs)
+    from nico_shake_env.envs import embeddings
+
+    from .sweep import TASK_COST
+
+    parser = argparse.ArgumentParser(prog="python -m jobs.search", description=__doc__.splitlines()[0])
+    parser.add_argument("--trials", type=int, default=24)
+    parser.add_argument("--validation-data", required=True, help="comma-separated dataset folders to score on")
+    parser.add_argument("--timesteps", type=int, default=None, help="per trial (default: n_timesteps of the yml)")
+    parser.add_argument("--episodes-per-handover", type=int, default=4)
+    parser.add_argument("--conf-file", type=Path, default=None,
+                        help="the yml searched from (default: hyperparams/ppo.yml)")
+    parser.add_argument("--workers", type=int, default=2, help="trials at once, one CPU each")
+    parser.add_argument("--seed", type=int, default=0, help="the samplers' seed")
+    parser.add_argument("--data-root", type=Path, default=DATA_ROOT)
+    parser.add_argument("--agent-data", type=Path, default=None, help="default: the plan's, under --data-root")
+    parser.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="more of the task's arguments, for training and scoring alike (not the cost)")
+    parser.add_argument("--out", type=Path, default=Path("runs/search"))
+    args = parser.parse_args(argv)
+    if args.trials < 1:
+        parser.error(f"--trials must be at least 1, got {args.trials}")
+    extra = parse_pairs(args.env_kwargs)
+    if "cost_per_second" in extra:
+        parser.error("--env-kwargs: the search is at the task's cost, the env's default")
+    torch.set_num_threads(1)
+    conf = args.conf_file or conf_file("ppo")
+    agent_data = args.agent_data or ensure_dataset(AGENT, args.data_root)
+    validation = tuple(str(Path(v).resolve()) for v in args.validation_data.split(","))
+    if str(Path(agent_data).resolve()) in validation:
+        parser.error("--validation-data: the agent's training data cannot validate it")
+    for data in (agent_data, *validation):  # the workers read every clip's embedding instead of computing it
+        embeddings.fill(data, workers=args.workers)
+    args.out.mkdir(parents=True, exist_ok=True)
+    journal = str((args.out / "search.journal").resolve())
+    optuna.create_study(study_name="agent", storage=_storage(journal), load_if_exists=True, direction="maximize")
+    jobs = [SearchJob(str(Path(agent_data).resolve()), validation, None if conf is None else str(conf),
+                      args.timesteps, {**extra, "cost_per_second": TASK_COST}, args.episodes_per_handover,
+                      str(args.out.resolve()), journal, args.trials, args.seed, w) for w in range(max(args.workers, 1))]
+    ran = list(ordered_map(run_search_worker, jobs, workers=args.workers))
+    study = optuna.load_study(study_name="agent", storage=_storage(journal))
+    trials = sorted(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)), key=lambda t: t.number)
+    best = study.best_trial
+    entry = {**read_hyperparams(conf), **best.user_attrs["hyperparams"]}
+    (args.out / "best.yml").write_text(
+        f"# jobs.search's best trial ({best.number}, mean return {best.value:.3f} on {', '.join(validation)}),\n"
+        f"# over {conf}\n" + yaml.safe_dump({ENV_ID: entry}, sort_keys=False))
+    result = {"trials": [{"number": t.number, "value": t.value, **t.user_attrs} for t in trials],
+              "best": {"number": best.number, "value": best.value, "hyperparams": best.user_attrs["hyperparams"]},
+              "validation_data": list(validation), "agent_data": str(agent_data), "timesteps": args.timesteps,
+              "trials_per_worker": ran, "conf_file": None if conf is None else str(conf)}
+    (args.out / "search.json").write_text(json.dumps(result, indent=2) + "\n")
+    print(f"best of {len(trials)} trials: {best.number}, mean return {best.value:.3f} on the validation data; "
+          f"{args.out / 'best.yml'} trains it (--conf-file)")
+    return result
+
+
+if __name__ == "__main__":
+    main()
