@@ -33,17 +33,18 @@ from .zoo import ENV_ID, conf_file, read_hyperparams
 
 __all__ = ["SearchJob", "main", "run_search_worker", "suggest"]
 
-NET_ARCHS = ("dict(net_arch=[32, 32])", "dict(net_arch=[64, 64])", "dict(net_arch=[128, 128])",
-             "dict(net_arch=[256, 256])")
+NET_ARCHS = ("dict(net_arch=[32, 32])", "dict(net_arch=[64, 64])", "dict(net_arch=[128, 128])")
 
 
 def suggest(trial) -> dict:
-    """The trial's PPO hyperparameters, in rl-zoo3's notation (``lin_`` schedules, ``policy_kwargs`` as text)."""
+    """The trial's PPO hyperparameters, in rl-zoo3's notation (``lin_`` schedules, ``policy_kwargs`` as text). The
+    space keeps training about as costly as ``hyperparams/ppo.yml``'s (at most 10 epochs, 128 units), so what wins
+    fits in the main job's time."""
     return {
         "learning_rate": f"lin_{trial.suggest_float('learning_rate', 1e-4, 2e-3, log=True):.3g}",
         "n_steps": trial.suggest_categorical("n_steps", [128, 256, 512]),
         "batch_size": trial.suggest_categorical("batch_size", [64, 128, 256]),  # divides n_steps x 4 envs
-        "n_epochs": trial.suggest_categorical("n_epochs", [3, 5, 10, 20]),
+        "n_epochs": trial.suggest_categorical("n_epochs", [3, 5, 10]),
         "ent_coef": trial.suggest_float("ent_coef", 1e-4, 0.05, log=True),
         "gamma": trial.suggest_categorical("gamma", [0.9, 0.95, 0.99, 1.0]),
         "gae_lambda": trial.suggest_categorical("gae_lambda", [0.8, 0.9, 0.95, 1.0]),
