@@ -27,7 +27,7 @@ from .clips import Clip, featurize
 from .features import FeatureSettings
 from .train_paper import train_paper
 
-__all__ = ["TpeJob", "run_tpe", "run_tpe_worker"]
+__all__ = ["TpeJob", "journal_storage", "run_tpe", "run_tpe_worker"]
 
 WINDOWS_S = (0.02, 0.025, 0.03, 0.04, 0.05)
 
@@ -51,7 +51,8 @@ class TpeJob:
     worker: int
 
 
-def _storage(journal: str):
+def journal_storage(journal: str):
+    """Optuna's storage on a journal file (file-locked): every worker of a search adds to one study through it."""
     from optuna.storages import JournalStorage
     from optuna.storages.journal import JournalFileBackend
 
@@ -67,7 +68,7 @@ def run_tpe_worker(job: TpeJob) -> int:
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     seed = int(np.random.SeedSequence([job.seed, job.worker]).generate_state(1)[0])
-    study = optuna.load_study(study_name=job.study_name, storage=_storage(job.journal),
+    study = optuna.load_study(study_name=job.study_name, storage=journal_storage(job.journal),
                               sampler=optuna.samplers.TPESampler(seed=seed, constant_liar=True))
     counted = (TrialState.COMPLETE, TrialState.RUNNING)
     if len(study.get_trials(deepcopy=False, states=counted)) >= job.n_trials:
@@ -112,13 +113,14 @@ def run_tpe(clips: list[Clip], train: np.ndarray, val: np.ndarray, *, n_trials: 
     if n_trials < 1:
         raise ValueError(f"a TPE search needs at least 1 trial, got n_trials={n_trials}")
     journal = str((out / "tpe.journal").resolve())
-    optuna.create_study(study_name=study_name, storage=_storage(journal), load_if_exists=True, direction="minimize")
+    optuna.create_study(study_name=study_name, storage=journal_storage(journal), load_if_exists=True,
+                        direction="minimize")
     tr, va = [clips[i] for i in train], [clips[i] for i in val]
     jobs = [TpeJob(tr, va, journal=journal, study_name=study_name, n_trials=n_trials, worker=w, **settings)
             for w in range(max(workers, 1))]
     start = time.perf_counter()
     ran = list(ordered_map(run_tpe_worker, jobs, workers=workers, executor=executor, address=address))
-    study = optuna.load_study(study_name=study_name, storage=_storage(journal))
+    study = optuna.load_study(study_name=study_name, storage=journal_storage(journal))
     complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
     best = {"task": settings["task"], "trials": len(complete), "trials_per_worker": ran, "workers": len(jobs),
             "executor": executor, "seconds": time.perf_counter() - start, "best_value": study.best_value,

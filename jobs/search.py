@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from classifiers.tpe import journal_storage
 from nico_shake_env.parallel import ordered_map
 
 from .cli import parse_pairs
@@ -70,13 +71,6 @@ class SearchJob:
     worker: int
 
 
-def _storage(journal: str):
-    from optuna.storages import JournalStorage
-    from optuna.storages.journal import JournalFileBackend
-
-    return JournalStorage(JournalFileBackend(journal))
-
-
 def _score(job: SearchJob, model: Path) -> list[float]:
     """The agent's mean return on each validation dataset."""
     from .benchmark import learned_rows
@@ -97,7 +91,7 @@ def run_search_worker(job: SearchJob) -> int:
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     seed = int(np.random.SeedSequence([job.seed, job.worker]).generate_state(1)[0])
-    study = optuna.load_study(study_name="agent", storage=_storage(job.journal),
+    study = optuna.load_study(study_name="agent", storage=journal_storage(job.journal),
                               sampler=optuna.samplers.TPESampler(seed=seed, constant_liar=True))
     counted = (TrialState.COMPLETE, TrialState.RUNNING)
     ran = 0
@@ -159,12 +153,12 @@ def main(argv: list[str] | None = None) -> dict:
         embeddings.fill(data, workers=args.workers)
     args.out.mkdir(parents=True, exist_ok=True)
     journal = str((args.out / "search.journal").resolve())
-    optuna.create_study(study_name="agent", storage=_storage(journal), load_if_exists=True, direction="maximize")
+    optuna.create_study(study_name="agent", storage=journal_storage(journal), load_if_exists=True, direction="maximize")
     jobs = [SearchJob(str(Path(agent_data).resolve()), validation, None if conf is None else str(conf),
                       args.timesteps, {**extra, "cost_per_second": TASK_COST}, args.episodes_per_handover,
                       str(args.out.resolve()), journal, args.trials, args.seed, w) for w in range(max(args.workers, 1))]
     ran = list(ordered_map(run_search_worker, jobs, workers=args.workers))
-    study = optuna.load_study(study_name="agent", storage=_storage(journal))
+    study = optuna.load_study(study_name="agent", storage=journal_storage(journal))
     trials = sorted(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)), key=lambda t: t.number)
     best = study.best_trial
     entry = {**read_hyperparams(conf), **best.user_attrs["hyperparams"]}
