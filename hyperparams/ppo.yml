@@ -5,16 +5,19 @@
 # the simulator itself (about 10 steps/s instead of thousands).
 NicoShake-v1: &nicoshake
   n_envs: 4
-  n_timesteps: !!float 1e5  # 2.2 minutes on one core of the 2-core machine, its clips' embeddings computed beforehand
+  n_timesteps: !!float 1e5  # 2.2-2.8 minutes on one core of the 2-core machine, its clips' embeddings computed beforehand
   policy: 'MlpPolicy'
-  n_steps: 256
-  batch_size: 256
-  n_epochs: 10
-  learning_rate: lin_3e-4
-  ent_coef: 0.01
-  gamma: 0.99
-  gae_lambda: 0.95
-  clip_range: 0.2
+  # chosen by `python -m jobs.search --trials 20 --validation-data data/validation-s30` (its trial 16, 0.697 on the
+  # validation data against 0.649 for the values before: n_steps 256, batch_size 256, n_epochs 10, lin_3e-4,
+  # ent_coef 0.01, gamma 0.99, gae_lambda 0.95, clip_range 0.2)
+  n_steps: 128
+  batch_size: 64
+  n_epochs: 5
+  learning_rate: lin_4.71e-4
+  ent_coef: 0.002463776034782544
+  gamma: 0.95
+  gae_lambda: 1.0
+  clip_range: 0.3
   policy_kwargs: "dict(net_arch=[64, 64])"
   env_kwargs:
     backend: replay
