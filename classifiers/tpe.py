@@ -27,7 +27,7 @@ from .clips import Clip, featurize
 from .features import FeatureSettings
 from .train_paper import train_paper
 
-__all__ = ["TpeJob", "journal_storage", "run_tpe", "run_tpe_worker"]
+__all__ = ["TpeJob", "journal_storage", "optimize_shared", "run_tpe", "run_tpe_worker"]
 
 WINDOWS_S = (0.02, 0.025, 0.03, 0.04, 0.05)
 
@@ -59,28 +59,42 @@ def journal_storage(journal: str):
     return JournalStorage(JournalFileBackend(journal))
 
 
-def run_tpe_worker(job: TpeJob) -> int:
-    """Run trials of the shared study until it holds ``job.n_trials`` finished or running ones; returns how many
-    this worker ran."""
+def optimize_shared(journal: str, study_name: str, objective, *, n_trials: int, seed: int, worker: int) -> int:
+    """Run ``objective`` as trials of the study on ``journal`` until it holds ``n_trials`` finished or running
+    ones; returns how many this worker ran. Its TPE sampler is seeded from (``seed``, ``worker``) and counts running
+    trials as bad (``constant_liar``), so workers at once do not suggest the same point."""
     import optuna
     from optuna.study import MaxTrialsCallback
     from optuna.trial import TrialState
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    seed = int(np.random.SeedSequence([job.seed, job.worker]).generate_state(1)[0])
-    study = optuna.load_study(study_name=job.study_name, storage=journal_storage(job.journal),
-                              sampler=optuna.samplers.TPESampler(seed=seed, constant_liar=True))
+    sampler_seed = int(np.random.SeedSequence([seed, worker]).generate_state(1)[0])
+    study = optuna.load_study(study_name=study_name, storage=journal_storage(journal),
+                              sampler=optuna.samplers.TPESampler(seed=sampler_seed, constant_liar=True))
     counted = (TrialState.COMPLETE, TrialState.RUNNING)
-    if len(study.get_trials(deepcopy=False, states=counted)) >= job.n_trials:
+    if len(study.get_trials(deepcopy=False, states=counted)) >= n_trials:
         return 0
+    ran = 0
+
+    def counted_objective(trial) -> float:
+        nonlocal ran
+        value = objective(trial)
+        ran += 1
+        return value
+
+    study.optimize(counted_objective, callbacks=[MaxTrialsCallback(n_trials, states=counted)])
+    return ran
+
+
+def run_tpe_worker(job: TpeJob) -> int:
+    """Run trials of the shared study until it holds ``job.n_trials`` finished or running ones; returns how many
+    this worker ran."""
     y_of = (lambda c: c.material) if job.task == "material" else (lambda c: c.weight_g)
     train = [c for c in job.train if job.task == "material" or np.isfinite(c.weight_g)]
     val = [c for c in job.val if job.task == "material" or np.isfinite(c.weight_g)]
     cache: dict = {}
-    ran = 0
 
     def objective(trial) -> float:
-        nonlocal ran
         cell = trial.suggest_categorical("cell", ["gru", "lstm", "rnn"])
         h1 = trial.suggest_int("hidden1", 300, 700)
         h2 = trial.suggest_int("hidden2", 50, 100)
@@ -95,11 +109,10 @@ def run_tpe_worker(job: TpeJob) -> int:
         _, hist = train_paper(f_tr, [y_of(c) for c in train], f_va, [y_of(c) for c in val], task=job.task,
                               hidden=(h1, h2), cell=cell, n_classes=job.n_classes, max_epochs=job.max_epochs,
                               seed=job.seed)
-        ran += 1
         return min(h["val_loss"] for h in hist)
 
-    study.optimize(objective, callbacks=[MaxTrialsCallback(job.n_trials, states=counted)])
-    return ran
+    return optimize_shared(job.journal, job.study_name, objective, n_trials=job.n_trials, seed=job.seed,
+                           worker=job.worker)
 
 
 def run_tpe(clips: list[Clip], train: np.ndarray, val: np.ndarray, *, n_trials: int, out: Path, study_name: str,

@@ -1,6 +1,6 @@
 """``python -m jobs.search``: Optuna's TPE over PPO's hyperparameters, each trial an agent scored on validation data.
 
-    python -m jobs.search --trials 24 --validation-data data/benchmark,data/benchmark-1 [--timesteps N]
+    python -m jobs.search --trials 20 --validation-data data/validation-s30 [--timesteps N]
                           [--workers 2] [--agent-data DIR] [--conf-file YML] [--out runs/search]
 
 Each trial trains one agent on the agent's data (the yml's hyperparameters with the trial's values, its seed the
@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from classifiers.tpe import journal_storage
+from classifiers.tpe import journal_storage, optimize_shared
 from nico_shake_env.parallel import ordered_map
 
 from .cli import parse_pairs
@@ -83,21 +83,9 @@ def _score(job: SearchJob, model: Path) -> list[float]:
 def run_search_worker(job: SearchJob) -> int:
     """Run trials of the shared study until it holds ``job.n_trials`` finished or running ones; returns how many
     this worker ran."""
-    import optuna
-    from optuna.study import MaxTrialsCallback
-    from optuna.trial import TrialState
-
     from .train import train
 
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    seed = int(np.random.SeedSequence([job.seed, job.worker]).generate_state(1)[0])
-    study = optuna.load_study(study_name="agent", storage=journal_storage(job.journal),
-                              sampler=optuna.samplers.TPESampler(seed=seed, constant_liar=True))
-    counted = (TrialState.COMPLETE, TrialState.RUNNING)
-    ran = 0
-
     def objective(trial) -> float:
-        nonlocal ran
         params = suggest(trial)
         model = train(seed=trial.number, out=Path(job.out) / "trials" / str(trial.number), dataset=job.agent_data,
                       timesteps=job.timesteps, conf=job.conf, hyperparams=params, env_kwargs=job.env_kwargs,
@@ -105,12 +93,9 @@ def run_search_worker(job: SearchJob) -> int:
         scores = _score(job, model)
         trial.set_user_attr("hyperparams", params)
         trial.set_user_attr("mean_return_by_dataset", scores)
-        ran += 1
         return float(np.mean(scores))
 
-    if len(study.get_trials(deepcopy=False, states=counted)) < job.n_trials:
-        study.optimize(objective, callbacks=[MaxTrialsCallback(job.n_trials, states=counted)])
-    return ran
+    return optimize_shared(job.journal, "agent", objective, n_trials=job.n_trials, seed=job.seed, worker=job.worker)
 
 
 def main(argv: list[str] | None = None) -> dict:
