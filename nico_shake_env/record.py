@@ -9,8 +9,10 @@ Protocols:
 
 - ``paper``: 30 capsules, 2 hand-overs, 18 shakes per hand-over (9 with the wrist at 0 degrees, then 9 at
   90), at 1 Hz; each clip is the 625 ms of its shake that hold the most energy, as the paper trimmed them.
-- ``grid``: the env's grid of angles and frequencies, cycled through ``--shakes`` per hand-over; each clip
-  is one whole shake (``1 / frequency`` seconds), as the env hears it.
+- ``grid``: the env's grid of angles and frequencies, cycled through ``--shakes`` per hand-over and played angle
+  by angle, so the wrist turns twice a hand-over rather than every third shake (the turns' pre-roll had been
+  11.5 % of a 72-shake hand-over's physics steps); each clip is one whole shake (``1 / frequency`` seconds), as the
+  env hears it.
 """
 
 from __future__ import annotations
@@ -57,7 +59,7 @@ def plan_episodes(protocol: str, capsule_ids: Sequence[str], *, shakes: int | No
     elif protocol == "grid":
         cells = list(itertools.product(DEFAULT_ANGLES_DEG, DEFAULT_FREQUENCIES_HZ))
         cycle = itertools.islice(itertools.cycle(cells), shakes or len(cells))
-        commands = tuple(ShakeCommand(a, f, 1) for a, f in cycle)
+        commands = tuple(ShakeCommand(a, f, 1) for a, f in sorted(cycle, key=lambda cell: cell[0]))
     else:
         raise ValueError(f"unknown protocol {protocol!r}; choose 'paper' or 'grid'")
     return [Episode(cid, h, commands) for cid in capsule_ids for h in range(handovers)]
