@@ -9,10 +9,17 @@ trial's number) and scores it by its mean return at the task's cost on every han
 A dataset that chose hyperparameters validates from then on; the claim is measured on benchmark data recorded
 afterwards (``python -m jobs.sweep --conf-file OUT/best.yml --benchmark-data ...``).
 
+One agent's score is noisy (agents of one configuration differ by about 0.012 in mean return from seed to seed),
+and the best of many trials is the luckiest as much as the best: so the ``--confirm`` best trials are trained again
+with ``--confirm-seeds`` new seeds each (the same seeds for every one, so they are compared on paired seeds), and
+the configuration whose new agents score best on average wins; the trial's own score, which chose it, is not part
+of that average.
+
 ``W`` workers run trials at once on one Optuna journal file, ``OUT/search.journal`` (resumable), as
 :mod:`classifiers.tpe` does; with ``W > 1`` the search is not reproducible trial for trial. Writes
-``OUT/search.json`` (every trial's values and score, and the best), ``OUT/best.yml`` (the yml's entry with the best
-trial's values, for ``--conf-file``) and each trial's agent in ``OUT/trials/<number>/``.
+``OUT/search.json`` (every trial's values and score, the confirmations and the best), ``OUT/best.yml`` (the yml's
+entry with the best configuration's values, for ``--conf-file``), each trial's agent in ``OUT/trials/<number>/`` and
+its confirmation agents in ``OUT/trials/<number>/seed<seed>/``.
 """
 
 from __future__ import annotations
@@ -80,17 +87,30 @@ def _score(job: SearchJob, model: Path) -> list[float]:
             for v in job.validation]
 
 
+def _train_and_score(job: SearchJob, params: dict, seed: int, out: Path) -> list[float]:
+    """Train one agent with ``params`` (unless ``out`` holds its model) and score it on the validation data."""
+    from .train import train
+
+    model = out / "model.zip"
+    if not model.is_file():
+        model = train(seed=seed, out=out, dataset=job.agent_data, timesteps=job.timesteps, conf=job.conf,
+                      hyperparams=params, env_kwargs=job.env_kwargs, progress_bar=False)
+    return _score(job, model)
+
+
+def _confirm(work: tuple[SearchJob, int, dict, int]) -> list[float]:
+    """One confirmation agent: (job, trial number, its hyperparameters, seed) -> its scores by validation dataset."""
+    job, number, params, seed = work
+    return _train_and_score(job, params, seed, Path(job.out) / "trials" / str(number) / f"seed{seed}")
+
+
 def run_search_worker(job: SearchJob) -> int:
     """Run trials of the shared study until it holds ``job.n_trials`` finished or running ones; returns how many
     this worker ran."""
-    from .train import train
 
     def objective(trial) -> float:
         params = suggest(trial)
-        model = train(seed=trial.number, out=Path(job.out) / "trials" / str(trial.number), dataset=job.agent_data,
-                      timesteps=job.timesteps, conf=job.conf, hyperparams=params, env_kwargs=job.env_kwargs,
-                      progress_bar=False)
-        scores = _score(job, model)
+        scores = _train_and_score(job, params, trial.number, Path(job.out) / "trials" / str(trial.number))
         trial.set_user_attr("hyperparams", params)
         trial.set_user_attr("mean_return_by_dataset", scores)
         return float(np.mean(scores))
@@ -121,10 +141,16 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--agent-data", type=Path, default=None, help="default: the plan's, under --data-root")
     parser.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
                         help="more of the task's arguments, for training and scoring alike (not the cost)")
+    parser.add_argument("--confirm", type=int, default=3, metavar="K",
+                        help="the K best trials trained again with new seeds; the best mean wins (0: the best trial)")
+    parser.add_argument("--confirm-seeds", type=int, default=3, help="new seeds per confirmed trial")
     parser.add_argument("--out", type=Path, default=Path("runs/search"))
     args = parser.parse_args(argv)
     if args.trials < 1:
         parser.error(f"--trials must be at least 1, got {args.trials}")
+    if args.confirm < 0 or (args.confirm and args.confirm_seeds < 1):
+        parser.error(f"--confirm {args.confirm} --confirm-seeds {args.confirm_seeds}: need K >= 0 and, with K, "
+                     "at least one seed")
     extra = parse_pairs(args.env_kwargs)
     if "cost_per_second" in extra:
         parser.error("--env-kwargs: the search is at the task's cost, the env's default")
@@ -145,19 +171,42 @@ def main(argv: list[str] | None = None) -> dict:
     ran = list(ordered_map(run_search_worker, jobs, workers=args.workers))
     study = optuna.load_study(study_name="agent", storage=journal_storage(journal))
     trials = sorted(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)), key=lambda t: t.number)
-    best = study.best_trial
-    entry = {**read_hyperparams(conf), **best.user_attrs["hyperparams"]}
+    confirmed = _confirmations(jobs[0], sorted(trials, key=lambda t: -t.value)[:args.confirm],
+                               range(args.trials, args.trials + args.confirm_seeds), args.workers)
+    if confirmed:
+        best = max(confirmed, key=lambda c: c["mean"])
+        how = f"mean return {best['mean']:.3f} over seeds {best['seeds']}, the best of {len(confirmed)} confirmed,"
+        best = {"number": best["number"], "value": best["mean"], "hyperparams": best["hyperparams"],
+                "trial_value": best["trial_value"]}
+    else:
+        best = {"number": study.best_trial.number, "value": study.best_value,
+                "hyperparams": study.best_trial.user_attrs["hyperparams"]}
+        how = f"mean return {best['value']:.3f}"
+    entry = {**read_hyperparams(conf), **best["hyperparams"]}
     (args.out / "best.yml").write_text(
-        f"# jobs.search's best trial ({best.number}, mean return {best.value:.3f} on {', '.join(validation)}),\n"
+        f"# jobs.search's best trial ({best['number']}, {how} on {', '.join(validation)}),\n"
         f"# over {conf}\n" + yaml.safe_dump({ENV_ID: entry}, sort_keys=False))
     result = {"trials": [{"number": t.number, "value": t.value, **t.user_attrs} for t in trials],
-              "best": {"number": best.number, "value": best.value, "hyperparams": best.user_attrs["hyperparams"]},
+              "confirmed": confirmed, "best": best,
               "validation_data": list(validation), "agent_data": str(agent_data), "timesteps": args.timesteps,
               "trials_per_worker": ran, "conf_file": None if conf is None else str(conf)}
     (args.out / "search.json").write_text(json.dumps(result, indent=2) + "\n")
-    print(f"best of {len(trials)} trials: {best.number}, mean return {best.value:.3f} on the validation data; "
+    print(f"best of {len(trials)} trials: {best['number']}, {how} on the validation data; "
           f"{args.out / 'best.yml'} trains it (--conf-file)")
     return result
+
+
+def _confirmations(job: SearchJob, trials: list, seeds: range, workers: int) -> list[dict]:
+    """The ``trials`` trained again with every one of ``seeds``: per trial its scores (mean over the validation
+    datasets) by seed and their mean."""
+    work = [(job, t.number, t.user_attrs["hyperparams"], seed) for t in trials for seed in seeds]
+    scores = iter(list(ordered_map(_confirm, work, workers=workers)))
+    out = []
+    for t in trials:
+        values = [float(np.mean(next(scores))) for _ in seeds]
+        out.append({"number": t.number, "hyperparams": t.user_attrs["hyperparams"], "trial_value": t.value,
+                    "seeds": list(seeds), "values": values, "mean": float(np.mean(values))})
+    return out
 
 
 if __name__ == "__main__":

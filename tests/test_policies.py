@@ -336,16 +336,23 @@ def test_the_agent_search_scores_each_trial_on_the_validation_data_and_writes_a_
     def argv(validation=dataset):
         return ["--trials", "2", "--timesteps", "256", "--workers", "1", "--agent-data", str(agent_data),
                 "--validation-data", str(validation), "--episodes-per-handover", "1", "--out", str(tmp_path),
-                "--env-kwargs", f"shake_budget={BUDGET}"]
+                "--env-kwargs", f"shake_budget={BUDGET}", "--confirm", "2", "--confirm-seeds", "1"]
+
+    def replay(model):
+        task = {"env_id": "nico_shake_env:NicoShake-v1", "shake_budget": BUDGET, "cost_per_second": 0.05}
+        return learned_rows(dataset, task, {"learned": model}, episodes=1)["learned"]["mean_return"]
 
     result = search_main(argv())
     trials = result["trials"]
     assert [t["number"] for t in trials] == [0, 1] and trials[0]["hyperparams"] != trials[1]["hyperparams"]
-    task = {"env_id": "nico_shake_env:NicoShake-v1", "shake_budget": BUDGET, "cost_per_second": 0.05}
-    replayed = learned_rows(dataset, task, {"learned": tmp_path / "trials" / "1" / "model.zip"}, episodes=1)
-    assert trials[1]["value"] == pytest.approx(replayed["learned"]["mean_return"])  # the score is a replay of it
-    best = max(trials, key=lambda t: t["value"])
-    assert result["best"]["number"] == best["number"]
+    assert trials[1]["value"] == pytest.approx(replay(tmp_path / "trials" / "1" / "model.zip"))  # a replay of it
+    # both trials trained again with seed 2 (the first after the trials'), and the better new agent's values win
+    confirmed = {c["number"]: c for c in result["confirmed"]}
+    assert set(confirmed) == {0, 1} and all(c["seeds"] == [2] for c in confirmed.values())
+    for number, c in confirmed.items():
+        assert c["values"] == [pytest.approx(replay(tmp_path / "trials" / str(number) / "seed2" / "model.zip"))]
+    best = max(confirmed.values(), key=lambda c: c["mean"])
+    assert result["best"]["number"] == best["number"] and result["best"]["value"] == best["mean"]
     params = read_hyperparams(tmp_path / "best.yml")
     assert {k: params[k] for k in best["hyperparams"]} == best["hyperparams"] and params["n_envs"] == 4
     algo_kwargs("ppo", params)  # what train_agent.py --conf-file OUT/best.yml reads
