@@ -12,11 +12,13 @@ from __future__ import annotations
 import argparse
 import json
 import multiprocessing
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 __all__ = ["AGENT", "BENCHMARK", "DATA_ROOT", "DATASETS", "PlannedDataset", "SENSING_DATA_SEED", "ensure_dataset",
-           "main"]
+           "main", "recorded_meanwhile"]
 
 DATA_ROOT = Path("data")  # relative to the folder a job runs from
 SENSING_DATA_SEED = 1  # data/sensing-train: python -m classifiers.train_default (see its docstring)
@@ -65,9 +67,36 @@ def ensure_dataset(planned: PlannedDataset, root: str | Path = DATA_ROOT, *, wor
     that train and benchmark on it never wait for an encoding.
     """
     from nico_shake_env.envs import embeddings
-    from nico_shake_env.record import record
 
     path = planned.path(root)
+    child = _recorder(planned, path, workers=workers)
+    child.join()
+    _check(child, path)
+    embeddings.fill(path, workers=workers)
+    return path
+
+
+@contextmanager
+def recorded_meanwhile(planned: PlannedDataset, root: str | Path = DATA_ROOT) -> Iterator[None]:
+    """Record ``planned`` on one worker while the block runs, stopping after the hand-over being recorded when the
+    block ends: training keeps one core of two busy, and the main job records the benchmark's data on the other.
+    :func:`ensure_dataset` resumes the rest (and computes the embeddings) on both cores when it is asked for them."""
+    path = planned.path(root)
+    stop = multiprocessing.get_context("spawn").Event()
+    child = _recorder(planned, path, workers=1, stop=stop, progress=False)
+    try:
+        yield
+    finally:
+        stop.set()
+        child.join()
+    _check(child, path)
+
+
+def _recorder(planned: PlannedDataset, path: Path, **kwargs) -> multiprocessing.Process:
+    """A started child process that records (or resumes) ``planned`` into ``path``, a stale folder moved aside first
+    (never deleted). The child, not this process, loads the simulator (MuJoCo and the synthesis)."""
+    from nico_shake_env.record import record
+
     if (stale := _stale(path, planned)) is not None:
         aside = next(path.with_name(f"{path.name}.old-{n}") for n in range(1, 10_000)
                      if not path.with_name(f"{path.name}.old-{n}").exists())
@@ -75,13 +104,14 @@ def ensure_dataset(planned: PlannedDataset, root: str | Path = DATA_ROOT, *, wor
         print(f"{path} was recorded {stale}: moved aside to {aside}, recording it again")
     child = multiprocessing.get_context("spawn").Process(
         target=record, args=(path,), kwargs={"protocol": "grid", "shakes": GRID_SHAKES, "handovers": planned.handovers,
-                                             "seed": planned.seed, "workers": workers}, name="nico-shake-recorder")
+                                             "seed": planned.seed, **kwargs}, name="nico-shake-recorder")
     child.start()
-    child.join()
+    return child
+
+
+def _check(child: multiprocessing.Process, path: Path) -> None:
     if child.exitcode != 0:
         raise RuntimeError(f"recording {path} failed (exit code {child.exitcode}); the recorder's error is above")
-    embeddings.fill(path, workers=workers)
-    return path
 
 
 def _stale(path: Path, planned: PlannedDataset) -> str | None:

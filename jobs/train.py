@@ -2,7 +2,9 @@
 
 Defaults need nothing but the repository: PPO with ``hyperparams/ppo.yml`` (rl-zoo3's format, read from the
 folder the job runs in, or ``--conf-file``), the shipped sensing core, and the agent's replay dataset of the
-data plan (:mod:`jobs.data`), recorded from the simulator under ``--data-root`` on first use.
+data plan (:mod:`jobs.data`), recorded from the simulator under ``--data-root`` on first use. While the agent trains
+(on one core), the plan's benchmark data are recorded on the other, for ``evaluate.py`` next
+(``--no-benchmark-meanwhile``: not).
 
 Writes to ``--out``: ``model.zip``, ``best_model.zip`` (by the eval callback), ``config.json`` (the exact
 configuration), ``learning_curve.png``, ``checkpoints/`` and TensorBoard logs in ``tb/``.
@@ -13,10 +15,11 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from contextlib import nullcontext
 from pathlib import Path
 
 from .cli import parse_pairs
-from .data import AGENT, DATA_ROOT, DATASETS, SENSING_DATA_SEED, ensure_dataset
+from .data import AGENT, BENCHMARK, DATA_ROOT, DATASETS, SENSING_DATA_SEED, ensure_dataset, recorded_meanwhile
 from .zoo import ENV_ID, algo_kwargs, conf_file, env_wrapper, normalize_kwargs, read_hyperparams
 
 __all__ = ["main", "train"]
@@ -39,12 +42,15 @@ def train(
     eval_freq: int = 10_000,
     eval_episodes: int = 60,
     progress_bar: bool = True,
+    benchmark_meanwhile: bool = False,
 ) -> Path:
     """Train and save a model; returns the path of ``model.zip``.
 
     ``conf``: an rl-zoo3 yml (default ``hyperparams/<algo>.yml`` where the job runs, if there); ``hyperparams``
     override its entries. The replay dataset: ``dataset``, else ``env_kwargs``', else the plan's agent data under
     ``data_root`` when given, else the yml's, else the plan's under ``data/``; the plan's are recorded if missing.
+    ``benchmark_meanwhile``: when training on the plan's agent data, record the plan's benchmark data beside it on
+    the core training leaves idle (:func:`jobs.data.recorded_meanwhile`), as the main job does.
     """
     import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
@@ -66,6 +72,7 @@ def train(
     wrapper = env_wrapper(params)  # as rl-zoo3 does, on the training and the evaluation env alike
     yml_kwargs = params.pop("env_kwargs", None) or {}
     kwargs = {**yml_kwargs, **(env_kwargs or {}), "backend": backend}
+    meanwhile = nullcontext()
     if backend == "replay":
         # every folder is relative to where the job runs, as rl-zoo3 reads the yml's
         root = DATA_ROOT if data_root is None else Path(data_root)
@@ -74,6 +81,8 @@ def train(
         planned = next((d for d in DATASETS.values() if d.path(root).resolve() == data.resolve()), None)
         if planned is not None:  # data of the plan: recorded on first use, resumed if interrupted
             ensure_dataset(planned, root)
+        if benchmark_meanwhile and planned is AGENT:
+            meanwhile = recorded_meanwhile(BENCHMARK, root)
         kwargs["dataset"] = str(data.resolve())
     else:
         kwargs.pop("dataset", None)
@@ -99,8 +108,9 @@ def train(
         evaluation = ShakeEvalCallback(eval_env, out, max(eval_freq // n_envs, 1), eval_episodes)
         callbacks.append(evaluation)
     start = time.perf_counter()
-    model.learn(total_timesteps=timesteps, callback=CallbackList(callbacks), progress_bar=progress_bar)
-    seconds = time.perf_counter() - start
+    with meanwhile:
+        model.learn(total_timesteps=timesteps, callback=CallbackList(callbacks), progress_bar=progress_bar)
+        seconds = time.perf_counter() - start
     path = out / "model.zip"
     model.save(path)
     if normalize is not None:
@@ -141,9 +151,12 @@ def main(argv: list[str] | None = None) -> Path:
     parser.add_argument("--hyperparams", nargs="*", default=[], metavar="KEY=VALUE",
                         help="override hyperparams/<algo>.yml, e.g. n_steps=512 normalize=True")
     parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--no-benchmark-meanwhile", action="store_true",
+                        help="do not record the plan's benchmark data on the idle core while training on the agent's")
     args = parser.parse_args(argv)
     return train(algo=args.algo, env_id=args.env, timesteps=args.timesteps, n_envs=args.n_envs, seed=args.seed,
                  backend=args.backend,
                  dataset=args.dataset, data_root=args.data_root, conf=args.conf_file, out=args.out,
                  env_kwargs=parse_pairs(args.env_kwargs), hyperparams=parse_pairs(args.hyperparams),
-                 eval_freq=args.eval_freq, progress_bar=not args.no_progress)
+                 eval_freq=args.eval_freq, progress_bar=not args.no_progress,
+                 benchmark_meanwhile=not args.no_benchmark_meanwhile)

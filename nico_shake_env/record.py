@@ -99,6 +99,7 @@ def record(
     backend_options: dict | None = None,
     executor: str = "local",
     ray_address: str | None = None,
+    stop=None,
 ) -> Path:
     """Record (or resume recording) a dataset into ``out``; returns ``out``.
 
@@ -106,6 +107,8 @@ def record(
     robot's dry run). The robot records in this process, with one worker, hand-over by hand-over. Hand-overs
     run on ``workers`` local processes or, with ``executor="ray"``, as Ray tasks (``ray_address``: a running
     cluster); either way this process writes their clips in the plan's order, so the files do not depend on it.
+    ``stop`` (a ``threading`` or ``multiprocessing`` Event): once set, recording ends after the hand-over being written;
+    with one worker nothing more is simulated, and a later call resumes the rest.
     """
     global _BACKEND
     if backend not in BACKENDS:
@@ -146,6 +149,8 @@ def record(
                            shake_index=i, angle_deg=command.angle_deg, frequency_hz=command.frequency_hz,
                            backend=backend, group=f"{capsule.id}/h{episode.handover}")
             bar.update()
+        if stop is not None and stop.is_set():
+            break
     bar.close()
     _BACKEND.close()
     _BACKEND = None

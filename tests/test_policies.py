@@ -165,6 +165,19 @@ def test_a_plan_folder_with_other_hand_overs_is_recorded_again_not_resumed(tmp_p
     assert "hand-overs" in _stale(tmp_path, AGENT)
 
 
+def test_the_benchmark_data_recorded_while_training_stop_after_a_hand_over_and_are_the_plans(tmp_path):
+    from jobs.data import BENCHMARK, GRID_SHAKES, recorded_meanwhile
+    from nico_shake_env.dataset import open_dataset
+    from nico_shake_env.record import plan_episodes
+
+    with recorded_meanwhile(BENCHMARK, tmp_path):
+        pass  # training that ends at once: the recorder finishes the hand-over it is on, and no other
+    ds = open_dataset(BENCHMARK.path(tmp_path))
+    first = plan_episodes("grid", [ds.rows[0].capsule_id], shakes=GRID_SHAKES, handovers=1)[0]
+    assert [r.clip_id for r in ds.rows] == [first.clip_id(i) for i in range(GRID_SHAKES)]
+    assert (ds.info["seed"], ds.info["handovers"]) == (BENCHMARK.seed, BENCHMARK.handovers)  # resumable as the plan's
+
+
 def test_benchmark_writes_the_fields_and_plays_every_policy_on_the_same_episodes(dataset, agent_data, tmp_path):
     result = evaluate_main(["--dataset", str(dataset), "--agent-data", str(agent_data), "--out", str(tmp_path),
                             "--episodes-per-handover", "1", "--env-kwargs", f"shake_budget={BUDGET}"])[0.0]

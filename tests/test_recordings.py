@@ -82,6 +82,18 @@ def test_resume_after_an_interrupted_run(small, tmp_path):
     assert not list((root / "audio").glob("*.tmp"))
 
 
+def test_a_stopped_recording_ends_after_its_hand_over_and_resumes_to_the_same_files(small, tmp_path):
+    import threading
+
+    stop = threading.Event()
+    stop.set()
+    record(tmp_path, capsules=CAPSULES.split(","), shakes=4, progress=False, stop=stop)
+    assert {r["group"] for r in _manifest(tmp_path)} == {"rice-1/h0"}
+    record(tmp_path, capsules=CAPSULES.split(","), shakes=4, progress=False)
+    assert [(r["clip_id"], r["sha256"]) for r in _manifest(tmp_path)] == [
+        (r["clip_id"], r["sha256"]) for r in _manifest(small)]
+
+
 def test_resume_with_other_settings_is_refused(small, tmp_path):
     shutil.copytree(small, tmp_path / "ds")
     with pytest.raises(DatasetError, match="other settings"):
