@@ -5,16 +5,18 @@
 # the simulator itself (about 10 steps/s instead of thousands).
 NicoShake-v1: &nicoshake
   n_envs: 4
-  n_timesteps: !!float 1e5  # 2.2-2.8 minutes on one core of the 2-core machine, its clips' embeddings computed beforehand
+  n_timesteps: !!float 1e5  # about 3.5 minutes on one core of the 2-core machine, its clips' embeddings computed beforehand
   policy: 'MlpPolicy'
-  # chosen by `python -m jobs.search --trials 20 --validation-data data/validation-s30` (its trial 16, 0.697 on the
-  # validation data against 0.649 for the values before: n_steps 256, batch_size 256, n_epochs 10, lin_3e-4,
-  # ent_coef 0.01, gamma 0.99, gae_lambda 0.95, clip_range 0.2)
-  n_steps: 128
+  # chosen by `python -m jobs.search --trials 20 --validation-data data/validation-s30 --confirm 4 --confirm-seeds 3`:
+  # its trial 18, whose 3 new agents returned 0.676 on the validation data (0.669, 0.680, 0.678); trial 16, the best
+  # single trial (0.697), returned 0.656 with the same 3 new seeds, and the values before the search 0.649 (5 agents).
+  # Before the search: n_steps 256, batch_size 256, n_epochs 10, lin_3e-4, ent_coef 0.01, gamma 0.99,
+  # gae_lambda 0.95, clip_range 0.2
+  n_steps: 512
   batch_size: 64
-  n_epochs: 5
-  learning_rate: lin_4.71e-4
-  ent_coef: 0.002463776034782544
+  n_epochs: 10
+  learning_rate: lin_0.000431
+  ent_coef: 0.0015031781024756883
   gamma: 0.95
   gae_lambda: 1.0
   clip_range: 0.3
