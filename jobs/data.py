@@ -69,9 +69,10 @@ def ensure_dataset(planned: PlannedDataset, root: str | Path = DATA_ROOT, *, wor
     from nico_shake_env.envs import embeddings
 
     path = planned.path(root)
-    child = _recorder(planned, path, workers=workers)
-    child.join()
-    _check(child, path)
+    if not _complete(path, planned):
+        child = _recorder(planned, path, workers=workers)
+        child.join()
+        _check(child, path)
     embeddings.fill(path, workers=workers)
     return path
 
@@ -82,6 +83,9 @@ def recorded_meanwhile(planned: PlannedDataset, root: str | Path = DATA_ROOT) ->
     block ends: training keeps one core of two busy, and the main job records the benchmark's data on the other.
     :func:`ensure_dataset` resumes the rest (and computes the embeddings) on both cores when it is asked for them."""
     path = planned.path(root)
+    if _complete(path, planned):
+        yield
+        return
     stop = multiprocessing.get_context("spawn").Event()
     child = _recorder(planned, path, workers=1, stop=stop, progress=False)
     try:
@@ -112,6 +116,19 @@ def _recorder(planned: PlannedDataset, path: Path, **kwargs) -> multiprocessing.
 def _check(child: multiprocessing.Process, path: Path) -> None:
     if child.exitcode != 0:
         raise RuntimeError(f"recording {path} failed (exit code {child.exitcode}); the recorder's error is above")
+
+
+def _complete(path: Path, planned: PlannedDataset) -> bool:
+    """Whether ``path`` is ``planned``, recorded by this simulator, with every clip in its manifest: then no recorder
+    is started (its process would load the simulator, about 4 s, to find nothing to do)."""
+    from nico_shake_env import CAPSULES
+
+    manifest = path / "manifest.csv"
+    if not manifest.is_file() or _stale(path, planned) is not None:
+        return False
+    with manifest.open() as f:
+        clips = sum(1 for _ in f) - 1  # the header
+    return clips >= len(CAPSULES) * planned.handovers * GRID_SHAKES
 
 
 def _stale(path: Path, planned: PlannedDataset) -> str | None:

@@ -152,17 +152,22 @@ def test_no_benchmark_clip_is_in_the_agent_or_the_core_data(tmp_path):
                        "frequencies=(0.75,)", "counts=(1,)"])
 
 
-def test_a_plan_folder_with_other_hand_overs_is_recorded_again_not_resumed(tmp_path):
-    from jobs.data import AGENT, GRID_SHAKES, _stale
+def test_a_plan_folder_is_complete_with_every_clip_and_recorded_again_with_other_hand_overs(tmp_path):
+    from jobs.data import AGENT, GRID_SHAKES, _complete, _stale
     from nico_shake_env import SIM_VERSION
 
     (tmp_path / "dataset.json").write_text(json.dumps({
         "backend": "sim", "backend_settings": {"sim_version": SIM_VERSION}, "shakes": GRID_SHAKES, "seed": AGENT.seed,
         "handovers": AGENT.handovers}))
     assert _stale(tmp_path, AGENT) is None
+    clips = len(nico_shake_env.CAPSULES) * AGENT.handovers * GRID_SHAKES
+    (tmp_path / "manifest.csv").write_text("clip_id\n" + "c\n" * (clips - 1))
+    assert not _complete(tmp_path, AGENT)  # one clip short: the recorder resumes it
+    (tmp_path / "manifest.csv").write_text("clip_id\n" + "c\n" * clips)
+    assert _complete(tmp_path, AGENT)  # every clip: no recorder is started
     info = json.loads((tmp_path / "dataset.json").read_text())
     (tmp_path / "dataset.json").write_text(json.dumps({**info, "handovers": AGENT.handovers - 2}))
-    assert "hand-overs" in _stale(tmp_path, AGENT)
+    assert "hand-overs" in _stale(tmp_path, AGENT) and not _complete(tmp_path, AGENT)
 
 
 def test_the_benchmark_data_recorded_while_training_stop_after_a_hand_over_and_are_the_plans(tmp_path):
