@@ -378,3 +378,6 @@ def test_the_agent_search_scores_each_trial_on_the_validation_data_and_writes_a_
     with pytest.raises(SystemExit):
         search_main(argv(validation=agent_data))
     assert "the agent's training data cannot validate it" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        search_main(argv()[:-4] + ["--confirm", "2", "--confirm-seeds", "0"])
+    assert "--confirm 2 --confirm-seeds 0" in capsys.readouterr().err
