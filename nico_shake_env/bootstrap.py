@@ -1,6 +1,13 @@
 """The stratified group bootstrap that every interval of the project uses (the benchmark's paired differences,
 the pretraining study's accuracies): records of one group share what made them, so whole groups are resampled,
-within each stratum, as rliable resamples runs within tasks."""
+within each stratum, as rliable resamples runs within tasks.
+
+A stratum holds few groups (the benchmark's capsules 2 or 4 hand-overs each), and drawing ``n`` of ``n`` groups
+gives a variance ``(n - 1) / n`` of the unbiased one: intervals 29 % too narrow with 2 hand-overs a capsule. So
+each stratum draws ``n - 1`` groups and weighs them by ``n / (n - 1)``, the rescaling bootstrap of Rao & Wu
+(1988, JASA 83:231) that R's ``survey`` package calls ``subbootstrap``: its variance of a stratified mean of
+groups is the unbiased one (of a record-weighted mean, to first order). A stratum of one group tells nothing of
+the spread: it is kept whole in every resample."""
 
 from __future__ import annotations
 
@@ -19,7 +26,8 @@ def group_bootstrap(values: np.ndarray, groups: Sequence, strata: Sequence, rng:
     ----------
     values : (A, N) per arm (or policy, or difference), one score per record; (N,) is one arm.
     groups : (N,) each record's group (e.g. its hand-over), the unit resampled.
-    strata : (N,) each record's stratum (e.g. its capsule): every resample keeps a stratum's number of groups.
+    strata : (N,) each record's stratum (e.g. its capsule): a stratum of ``n >= 2`` groups draws ``n - 1`` of
+        them with replacement, each weighed ``n / (n - 1)`` (module doc); one of a single group keeps it.
     rng : draws the resamples.
 
     Returns
@@ -43,7 +51,12 @@ def group_bootstrap(values: np.ndarray, groups: Sequence, strata: Sequence, rng:
     total_count = np.zeros(resamples)
     for stratum in dict.fromkeys(stratum_of.values()):
         members = np.array([index[g] for g in keys if stratum_of[g] == stratum])
-        drawn = members[rng.integers(len(members), size=(resamples, len(members)))]
-        total_sum += sums[:, drawn].sum(axis=2).T
-        total_count += counts[drawn].sum(axis=1)
+        n = len(members)
+        if n == 1:
+            total_sum += sums[:, members[0]]
+            total_count += counts[members[0]]
+            continue
+        drawn = members[rng.integers(n, size=(resamples, n - 1))]
+        total_sum += n / (n - 1) * sums[:, drawn].sum(axis=2).T
+        total_count += n / (n - 1) * counts[drawn].sum(axis=1)
     return total_sum / total_count[:, None]

@@ -12,6 +12,7 @@ from jobs.benchmark import main as evaluate_main
 from jobs.stats import iqm, paired_bootstrap, seed_summary
 from jobs.train import main as train_main
 from nico_shake_env import MATERIALS, ShakeCommand
+from nico_shake_env.bootstrap import group_bootstrap
 from nico_shake_env.record import record
 from policies import (
     Episode,
@@ -112,6 +113,17 @@ def test_paired_bootstrap_recovers_a_known_difference():
     assert iqm([0, 1, 2, 3, 100, 4, 5, 6]) == pytest.approx(3.5)
     summary = seed_summary([0.4, 0.5, 0.45, 0.42, 0.48])
     assert summary["mean_ci95"][0] <= summary["mean"] <= summary["mean_ci95"][1] and summary["n"] == 5
+
+
+def test_the_hand_over_bootstrap_has_the_unbiased_variance_of_a_mean_with_two_hand_overs_a_capsule():
+    # Drawing 2 of 2 hand-overs would give half of it: intervals 29 % too narrow on the main job's benchmark.
+    rng = np.random.default_rng(1)
+    values = rng.normal(0.0, 1.0, (30, 2)) + rng.normal(0.0, 3.0, (30, 1))  # capsules x hand-overs, one record each
+    groups = [(c, h) for c in range(30) for h in range(2)]
+    means = group_bootstrap(values.ravel(), groups, [c for c, _ in groups], rng, resamples=40_000)[:, 0]
+    unbiased = np.sum((values[:, 0] - values[:, 1]) ** 2) / 60**2  # sum over strata of (1/30)^2 s_h^2 / 2
+    assert np.var(means) == pytest.approx(unbiased, rel=0.05)
+    assert np.mean(means) == pytest.approx(values.mean(), abs=0.01)
 
 
 def test_movement_headroom_is_the_gap_to_shaking_each_material_at_its_own_best_movement():
