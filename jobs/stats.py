@@ -3,7 +3,9 @@
 Every policy plays the same episodes, so a comparison is paired: the difference of two policies' returns
 (or successes) episode by episode. Episodes of one hand-over share its clips, so more episodes of the same
 hand-overs narrow an episode-level interval without adding information; the bootstrap here resamples whole
-hand-overs, within each capsule (stratified), as rliable resamples runs within tasks.
+hand-overs, within each capsule (stratified), as rliable resamples runs within tasks. Over a sweep, the runs of
+one benchmark share its grasps, so an interval over runs alone knows nothing of the grasps' noise:
+:func:`seeds_and_grasps_bootstrap` resamples both.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import numpy as np
 
 from nico_shake_env.bootstrap import group_bootstrap
 
-__all__ = ["iqm", "paired_bootstrap", "seed_summary"]
+__all__ = ["iqm", "paired_bootstrap", "seed_summary", "seeds_and_grasps_bootstrap"]
 
 
 def paired_bootstrap(diffs: Sequence[float], groups: Sequence, strata: Sequence, *, resamples: int = 10_000,
@@ -36,6 +38,30 @@ def paired_bootstrap(diffs: Sequence[float], groups: Sequence, strata: Sequence,
     means = group_bootstrap(diffs, groups, strata, np.random.default_rng(seed), resamples)[:, 0]
     low, high = _ci(means)
     return float(diffs.mean()), (low, high)
+
+
+def seeds_and_grasps_bootstrap(diffs: np.ndarray, groups: Sequence, strata: Sequence, *, resamples: int = 10_000,
+                               seed: int = 0) -> tuple[float, tuple[float, float]]:
+    """Mean of paired differences over training seeds and episodes, and its bootstrap 95 % interval over both.
+
+    Parameters
+    ----------
+    diffs : (S, n) per-episode differences, policy minus baseline, of S training seeds on the same n episodes (the
+        episodes of every benchmark data seed, one after another).
+    groups, strata : (n,) as :func:`paired_bootstrap`'s, e.g. ``(data seed, capsule, hand-over)`` and
+        ``(data seed, capsule)``.
+
+    Returns
+    -------
+    (mean, (low, high)): each resample draws S training seeds with replacement and the grasps as
+    :func:`paired_bootstrap` does, so the interval holds for a new training seed on new grasps.
+    """
+    diffs = np.atleast_2d(np.asarray(diffs, dtype=float))
+    rng = np.random.default_rng(seed)
+    per_seed = group_bootstrap(diffs, groups, strata, rng, resamples)  # (resamples, S), on the same grasps
+    drawn = rng.integers(len(diffs), size=(resamples, len(diffs)))
+    means = np.take_along_axis(per_seed, drawn, axis=1).mean(axis=1)
+    return float(diffs.mean()), tuple(_ci(means))
 
 
 def iqm(values: Sequence[float]) -> float:

@@ -10,7 +10,8 @@ env's default, 0.05), then plays every rule and every agent on each benchmark da
 at the task's cost on their own training data too (what of their return there holds on grasps they never heard).
 Writes to ``--out``: ``sweep.json`` (per run, the learned policy's row, its paired differences against the best
 rule and the hindsight-best rule, the verdict, and its return on the agent's data; over runs, mean and IQM with
-bootstrap intervals), ``sweep.md`` and
+bootstrap intervals, and the paired differences with an interval that resamples training seeds and grasps alike),
+``sweep.md`` and
 ``pareto.png`` (accuracy against mean seconds: the learned agents at each cost against the rules' fronts).
 """
 
@@ -27,7 +28,7 @@ from .benchmark import choose_rules, learned_rows, measure, report
 from .cli import parse_pairs
 from .data import AGENT, BENCHMARK, DATA_ROOT, PlannedDataset, ensure_dataset
 from .plots import pareto_plot
-from .stats import seed_summary
+from .stats import seed_summary, seeds_and_grasps_bootstrap
 from .zoo import ENV_ID
 
 __all__ = ["benchmark_data", "main"]
@@ -107,15 +108,22 @@ def main(argv: list[str] | None = None) -> dict:
     claimed = {n: p for n, p in models.items() if n.startswith(f"learned@cost{TASK_COST:g}/")}
     there = learned_rows(agent_data, task, claimed, episodes=args.episodes_per_handover, seed=1)
     runs, fronts = [], None
+    pooled = {"best_rule": {n: [] for n in claimed}, "hindsight_best": {n: [] for n in claimed}}  # per-episode diffs
+    grasps = []  # (data seed, capsule, hand-over) of each pooled episode
     for k, data in enumerate(datas):
         rows, episodes, plan = measure(data, agent_data, task, confusions, models, episodes=args.episodes_per_handover)
         fronts = fronts or {n: r for n, r in rows.items() if r["kind"] != "learned"}
+        grasps += [(k, capsule, handover) for capsule, handover, _ in plan]
         for name in models:
             cost, seed = name.split("@cost")[1].split("/seed")
             result, _ = report(rows, episodes, plan, best_rule, learned=name)
+            row = {}
+            if name in claimed:
+                row = _run_row(result, there[name])
+                for against, diffs in pooled.items():
+                    diffs[name] += [a.ret - b.ret for a, b in zip(episodes[name], episodes[row[against]], strict=True)]
             runs.append({"cost": float(cost), "seed": int(seed), "data_seed": k, "accuracy": rows[name]["accuracy"],
-                         "mean_seconds": rows[name]["mean_seconds"], "mean_return": rows[name]["mean_return"],
-                         **(_run_row(result, there[name]) if float(cost) == TASK_COST else {})})
+                         "mean_seconds": rows[name]["mean_seconds"], "mean_return": rows[name]["mean_return"], **row})
     claim = [r for r in runs if r["cost"] == TASK_COST]
     summary = {
         "runs": len(claim), "training_seeds": args.seeds, "data_seeds": len(datas), "best_rule": best_rule,
@@ -128,6 +136,8 @@ def main(argv: list[str] | None = None) -> dict:
         "return_diff_vs_hindsight_best": seed_summary([r["vs_hindsight_best"]["return_diff"] for r in claim]),
         "runs_whose_paired_interval_is_above_0": sum(r["vs_best_rule"]["return_diff_ci95"][0] > 0 for r in claim),
         "runs_whose_verdict_holds": sum(r["verdict"]["holds"] for r in claim),
+        # over training seeds and grasps at once: what a new agent would gain on new grasps of new recordings
+        **{f"pooled_return_diff_vs_{against}": _pooled(diffs, grasps) for against, diffs in pooled.items()},
     }
     args.out.mkdir(parents=True, exist_ok=True)
     points = {cost: [(r["mean_seconds"], r["accuracy"]) for r in runs if r["cost"] == cost] for cost in costs}
@@ -137,6 +147,11 @@ def main(argv: list[str] | None = None) -> dict:
     (args.out / "sweep.md").write_text(_markdown(summary, claim))
     print(_markdown(summary, claim))
     return out
+
+
+def _pooled(diffs: dict[str, list[float]], grasps: list[tuple]) -> dict:
+    mean, ci = seeds_and_grasps_bootstrap(list(diffs.values()), grasps, [g[:2] for g in grasps])
+    return {"mean": mean, "ci95": list(ci)}
 
 
 def _markdown(summary: dict, claim: list[dict]) -> str:
@@ -154,6 +169,10 @@ def _markdown(summary: dict, claim: list[dict]) -> str:
              f"| best rule's mean return on the agent's data | {summary['best_rule']['mean_return_there']:+.3f} |",
              f"| return, learned minus best rule | {fmt(summary['return_diff_vs_best_rule'])} |",
              f"| return, learned minus hindsight-best rule | {fmt(summary['return_diff_vs_hindsight_best'])} |",
+             *(f"| return, learned minus {what}, resampling training seeds and grasps | {p['mean']:+.3f} "
+               f"[{p['ci95'][0]:+.3f}, {p['ci95'][1]:+.3f}] |"
+               for what, p in (("best rule", summary["pooled_return_diff_vs_best_rule"]),
+                               ("hindsight-best rule", summary["pooled_return_diff_vs_hindsight_best"]))),
              f"| runs whose paired interval against the best rule is above 0 | "
              f"{summary['runs_whose_paired_interval_is_above_0']} of {summary['runs']} |",
              f"| runs whose verdict holds | {summary['runs_whose_verdict_holds']} of {summary['runs']} |", "",

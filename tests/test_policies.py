@@ -9,7 +9,7 @@ import pytest
 import nico_shake_env  # noqa: F401
 from jobs.benchmark import THRESHOLDS, movement_headroom, paired
 from jobs.benchmark import main as evaluate_main
-from jobs.stats import iqm, paired_bootstrap, seed_summary
+from jobs.stats import iqm, paired_bootstrap, seed_summary, seeds_and_grasps_bootstrap
 from jobs.train import main as train_main
 from nico_shake_env import MATERIALS, ShakeCommand
 from nico_shake_env.bootstrap import group_bootstrap
@@ -124,6 +124,21 @@ def test_the_hand_over_bootstrap_has_the_unbiased_variance_of_a_mean_with_two_ha
     unbiased = np.sum((values[:, 0] - values[:, 1]) ** 2) / 60**2  # sum over strata of (1/30)^2 s_h^2 / 2
     assert np.var(means) == pytest.approx(unbiased, rel=0.05)
     assert np.mean(means) == pytest.approx(values.mean(), abs=0.01)
+
+
+def test_a_sweeps_interval_resamples_training_seeds_and_grasps():
+    rng = np.random.default_rng(2)
+    groups = [(d, c, h) for d in range(2) for c in range(30) for h in range(4) for _ in range(2)]  # 2 episodes each
+    strata = [g[:2] for g in groups]
+    grasp = {g: rng.normal(0.0, 0.3) for g in set(groups)}
+    diffs = 0.05 + np.array([[grasp[g] + rng.normal(0.0, 0.1) for g in groups] for _ in range(5)])
+    seed_effects = np.array([[-0.1], [-0.05], [0.0], [0.05], [0.1]])
+    mean, grasps_only = paired_bootstrap(diffs.mean(axis=0), groups, strata)
+    same, (lo, hi) = seeds_and_grasps_bootstrap(diffs, groups, strata)
+    assert same == pytest.approx(mean) and grasps_only[0] < lo + 0.01 and hi - 0.01 < grasps_only[1]  # no seed effects
+    mean, (lo, hi) = seeds_and_grasps_bootstrap(diffs + seed_effects, groups, strata)
+    assert lo < 0.05 < hi
+    assert hi - lo > 1.5 * (grasps_only[1] - grasps_only[0])  # the training seeds' spread is in it
 
 
 def test_movement_headroom_is_the_gap_to_shaking_each_material_at_its_own_best_movement():
@@ -334,6 +349,9 @@ def test_the_sweep_trains_seeds_plays_them_on_the_same_episodes_and_summarises_o
     assert summary["learned_mean_return_on_agent_data"]["mean"] == pytest.approx(np.mean(list(there.values())))
     assert summary["return_lost_on_benchmark"]["mean"] == pytest.approx(
         np.mean([there[r["seed"]] - r["mean_return"] for r in claim]))
+    pooled = summary["pooled_return_diff_vs_best_rule"]  # the same differences, its interval over seeds and grasps
+    assert pooled["mean"] == pytest.approx(np.mean([r["vs_best_rule"]["return_diff"] for r in claim]))
+    assert pooled["ci95"][0] <= pooled["mean"] <= pooled["ci95"][1]
     assert (tmp_path / "pareto.png").stat().st_size > 0 and (tmp_path / "sweep.md").read_text().count("\n") > 10
     assert (tmp_path / "cost0.2" / "seed1" / "model.zip").is_file()
     again = sweep_main(["--seeds", "2", "--costs", "0.05", "--timesteps", "256", "--workers", "1",
