@@ -132,9 +132,11 @@ def _complete(path: Path, planned: PlannedDataset) -> bool:
 
 
 def _stale(path: Path, planned: PlannedDataset) -> str | None:
-    """How the dataset at ``path`` differs from ``planned`` (simulator version, shakes, seed, hand-overs), or None."""
-    from nico_shake_env import SIM_VERSION
+    """How the dataset at ``path`` differs from ``planned`` (simulator version, shakes, seed, hand-overs, the order of
+    a hand-over's shakes), or None."""
+    from nico_shake_env import CAPSULES, SIM_VERSION
     from nico_shake_env.dataset import recorded_sim_version
+    from nico_shake_env.record import plan_episodes
 
     meta = path / "dataset.json"
     if not meta.is_file():
@@ -145,6 +147,9 @@ def _stale(path: Path, planned: PlannedDataset) -> str | None:
     if (info.get("shakes"), info.get("seed"), info.get("handovers")) != (GRID_SHAKES, planned.seed, planned.handovers):
         return (f"with {info.get('shakes')} shakes per hand-over, seed {info.get('seed')} and {info.get('handovers')} "
                 "hand-overs")
+    order = [c.movement for c in plan_episodes("grid", [CAPSULES[0].id], shakes=GRID_SHAKES, handovers=1)[0].commands]
+    if info.get("handover_order") != order:  # the same seed plays other clips in another order
+        return "in another order of the shakes within a hand-over"
     return None
 
 

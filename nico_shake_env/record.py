@@ -131,6 +131,7 @@ def record(
         "handovers": handovers,
         "shakes": len(episodes[0].commands) if episodes else 0,
         "handover_holds": _movement_counts(episodes[0].commands) if episodes else {},
+        "handover_order": [c.movement for c in episodes[0].commands] if episodes else [],
         "materials": list(MATERIALS),
         "physics": "every clip has its own physics (no event list is re-rendered)",
     })

@@ -182,10 +182,15 @@ def test_no_benchmark_clip_is_in_the_agent_or_the_core_data(tmp_path):
 def test_a_plan_folder_is_complete_with_every_clip_and_recorded_again_with_other_hand_overs(tmp_path):
     from jobs.data import AGENT, GRID_SHAKES, _complete, _stale
     from nico_shake_env import SIM_VERSION
+    from nico_shake_env.record import plan_episodes
 
+    order = [c.movement for c in plan_episodes("grid", ["coins-1"], shakes=GRID_SHAKES, handovers=1)[0].commands]
     (tmp_path / "dataset.json").write_text(json.dumps({
         "backend": "sim", "backend_settings": {"sim_version": SIM_VERSION}, "shakes": GRID_SHAKES, "seed": AGENT.seed,
-        "handovers": AGENT.handovers}))
+        "handovers": AGENT.handovers, "handover_order": order[::-1]}))
+    assert "order" in _stale(tmp_path, AGENT)  # recorded before the plan played a hand-over angle by angle
+    info = json.loads((tmp_path / "dataset.json").read_text())
+    (tmp_path / "dataset.json").write_text(json.dumps({**info, "handover_order": order}))
     assert _stale(tmp_path, AGENT) is None
     clips = len(nico_shake_env.CAPSULES) * AGENT.handovers * GRID_SHAKES
     (tmp_path / "manifest.csv").write_text("clip_id\n" + "c\n" * (clips - 1))
@@ -207,6 +212,7 @@ def test_the_benchmark_data_recorded_while_training_stop_after_a_hand_over_and_a
     ds = open_dataset(BENCHMARK.path(tmp_path))
     first = plan_episodes("grid", [ds.rows[0].capsule_id], shakes=GRID_SHAKES, handovers=1)[0]
     assert [r.clip_id for r in ds.rows] == [first.clip_id(i) for i in range(GRID_SHAKES)]
+    assert ds.info["handover_order"] == [c.movement for c in first.commands]  # what the plan's staleness checks
     assert (ds.info["seed"], ds.info["handovers"]) == (BENCHMARK.seed, BENCHMARK.handovers)  # resumable as the plan's
 
 
