@@ -52,11 +52,8 @@ def group_bootstrap(values: np.ndarray, groups: Sequence, strata: Sequence, rng:
     for stratum in dict.fromkeys(stratum_of.values()):
         members = np.array([index[g] for g in keys if stratum_of[g] == stratum])
         n = len(members)
-        if n == 1:
-            total_sum += sums[:, members[0]]
-            total_count += counts[members[0]]
-            continue
-        drawn = members[rng.integers(n, size=(resamples, n - 1))]
-        total_sum += n / (n - 1) * sums[:, drawn].sum(axis=2).T
-        total_count += n / (n - 1) * counts[drawn].sum(axis=1)
+        k = max(n - 1, 1)  # a stratum of one group keeps it (drawing from one value takes nothing from rng)
+        drawn = members[rng.integers(n, size=(resamples, k))]
+        total_sum += n / k * sums[:, drawn].sum(axis=2).T
+        total_count += n / k * counts[drawn].sum(axis=1)
     return total_sum / total_count[:, None]
