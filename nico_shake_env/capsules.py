@@ -104,7 +104,23 @@ class ShellModel:
         r, h = self.inner_radius, self.inner_half_length
         return math.pi * r * r * 2 * h + 4 / 3 * math.pi * r**3
 
+    @property
+    def mass(self) -> float:
+        """kg: the wall, a cylinder and two hemispherical caps of thickness ``wall`` (4.0 g)."""
+        r = self.outer_diameter / 2 - self.wall / 2
+        return self.density * self.wall * (2 * math.pi * r * 2 * self.inner_half_length + 4 * math.pi * r * r)
 
+    def fill_damping(self, fill_kg: float) -> float:
+        """The factor on the ring modes' T60 from the fill resting on the wall (particle damping): the fill adds a
+        loss factor ``FILL_LOSS`` x fill mass / shell mass to the wall's own, ``PP_LOSS``."""
+        return PP_LOSS / (PP_LOSS + FILL_LOSS * fill_kg / self.mass)
+
+
+# Polypropylene's loss factor, the one the shell's T60s imply (T60 = 2.2 / (eta f)).
+PP_LOSS = 0.05
+# Particle damping: the loss factor a fill as heavy as the shell adds to its ring (tuned on the paper protocol's
+# 3 tuning splits: 0.005 sets the weight error at 0.43x guess-the-mean there, 0.01 at 0.34x but glass at 0.67).
+FILL_LOSS = 0.005
 CAPSULE_SHELL = ShellModel()
 
 

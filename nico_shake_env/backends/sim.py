@@ -126,7 +126,8 @@ class SimBackend:
             capsule=capsule,
             shaker=shaker,
             voice=GrainVoice.draw(shaker.scene.contents, rng),
-            shell_t60_scale=float(rng.uniform(0.7, 1.3)),  # how firmly the fingers damp the shell
+            # how firmly the fingers damp the shell, times how much the fill does
+            shell_t60_scale=float(rng.uniform(0.7, 1.3)) * shaker.scene.shell.fill_damping(capsule.weight_g * 1e-3),
             room=int(rng.integers(len(RoomBank.load_default().rir))),
         )
 
