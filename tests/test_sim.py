@@ -51,9 +51,10 @@ def test_recording_contract():
 
 
 # Simulator 4's fill damps the shell (test_a_heavier_fill_damps_the_shells_ring): the heavy fill's shorter ring takes
-# about 1.4 dB of its loudness, so heavy coins are 1.49 dB louder than light ones and heavy gravel, whose impacts
-# grew by 1.5 dB from gravel-1 to gravel-3 on simulator 3, no louder (-0.04 dB). Known misses, kept in view.
-_DAMPED_LOUDNESS = pytest.mark.xfail(strict=True, reason="simulator 4: the fill's damping cancels its extra impacts")
+# about 1.4 dB of its loudness. Here heavy coins are 1.49 dB louder than light ones and heavy gravel -0.04 dB (1.98
+# and 1.51 on simulator 3); over 6 hand-overs on seeds 3, 7 and 11 heavy gravel is 0.7-2.9 dB louder (2.3-4.5 on
+# simulator 3). Known misses, kept in view.
+_DAMPED_LOUDNESS = pytest.mark.xfail(strict=True, reason="simulator 4: the fill's damping takes most of the margin")
 
 
 @pytest.mark.parametrize("material", [pytest.param("coins", marks=_DAMPED_LOUDNESS),
