@@ -147,7 +147,7 @@ def _stale(path: Path, planned: PlannedDataset) -> str | None:
     if (info.get("shakes"), info.get("seed"), info.get("handovers")) != (GRID_SHAKES, planned.seed, planned.handovers):
         return (f"with {info.get('shakes')} shakes per hand-over, seed {info.get('seed')} and {info.get('handovers')} "
                 "hand-overs")
-    order = [c.movement for c in plan_episodes("grid", [CAPSULES[0].id], shakes=GRID_SHAKES, handovers=1)[0].commands]
+    order = plan_episodes("grid", [CAPSULES[0].id], shakes=GRID_SHAKES, handovers=1)[0].order
     if info.get("handover_order") != order:  # the same seed plays other clips in another order
         return "in another order of the shakes within a hand-over"
     return None

@@ -50,6 +50,11 @@ class Episode:
     def clip_id(self, shake_index: int) -> str:
         return f"{self.capsule_id}_h{self.handover}_s{shake_index:02d}"
 
+    @property
+    def order(self) -> list[str]:
+        """The movements of its shakes in the order played (``dataset.json``'s ``handover_order``)."""
+        return [c.movement for c in self.commands]
+
 
 def plan_episodes(protocol: str, capsule_ids: Sequence[str], *, shakes: int | None, handovers: int) -> list[Episode]:
     """The episodes of ``protocol`` for ``capsule_ids``."""
@@ -131,7 +136,7 @@ def record(
         "handovers": handovers,
         "shakes": len(episodes[0].commands) if episodes else 0,
         "handover_holds": _movement_counts(episodes[0].commands) if episodes else {},
-        "handover_order": [c.movement for c in episodes[0].commands] if episodes else [],
+        "handover_order": episodes[0].order if episodes else [],
         "materials": list(MATERIALS),
         "physics": "every clip has its own physics (no event list is re-rendered)",
     })
