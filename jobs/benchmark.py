@@ -47,8 +47,8 @@ from .data import AGENT, BENCHMARK, DATA_ROOT, ensure_dataset
 from .plots import benchmark_plots
 from .stats import paired_bootstrap
 
-__all__ = ["THRESHOLDS", "agent_env_kwargs", "choose_rules", "learned_rows", "main", "measure", "movement_headroom",
-           "paired", "play", "report", "rules", "summarise", "verdict", "write"]
+__all__ = ["THRESHOLDS", "agent_env_kwargs", "choose_rules", "fill_oracle", "learned_rows", "main", "measure",
+           "movement_headroom", "paired", "play", "report", "rules", "summarise", "verdict", "write"]
 
 THRESHOLDS = (0.5, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99)
 
@@ -189,6 +189,11 @@ def markdown(result: dict) -> str:
                   "own best movement):", "", "| n | best movement | material oracle | gap |", "|---|---|---|---|"]
         lines += [f"| {n} | {h['best_movement']:.3f} | {h['material_oracle']:.3f} | {h['gap']:+.3f} |"
                   for n, h in result["movement_headroom"].items()]
+    if result.get("fill_oracle"):
+        o = result["fill_oracle"]
+        lines += ["", "What knowing the fill is worth to the rules (each material played with its best rule on the "
+                  f"agent's data): fill oracle {o['fill_oracle']:.3f}, best rule {o['best_rule']:.3f}, "
+                  f"gap {o['gap']:+.3f}" + (f"; learned {o['learned']:.3f}" if "learned" in o else "")]
     if result.get("verdict"):
         lines += ["", "Verdict: " + ", ".join(f"{k} = {v:.3f}" if isinstance(v, float) else f"{k} = {v}"
                                               for k, v in result["verdict"].items())]
@@ -257,7 +262,8 @@ def _check_benchmark_data(env, data: Path, agent_data: Path) -> None:
 def choose_rules(agent_data: Path, task: dict, *, noise_gain: float = 0.0, capsules=None, episodes: int = 4,
                  seed: int = 1) -> tuple[dict, dict]:
     """On the agent's training data: the information-gain confusions, and the rule of highest mean return
-    there, ``{"name", "chosen_on": "agent-train", "mean_return_there"}``.
+    there, ``{"name", "chosen_on": "agent-train", "mean_return_there", "by_material"}``: ``by_material`` holds
+    each material's rule of highest return there (for :func:`fill_oracle`).
 
     The information-gain rule's return there is cross-fitted: each hand-over's episodes are played with the
     confusions of the other hand-overs, as the benchmark plays it on grasps its confusions never heard (fitted
@@ -269,17 +275,39 @@ def choose_rules(agent_data: Path, task: dict, *, noise_gain: float = 0.0, capsu
     confusions = fit_confusions(env, plan)
     policies = rules(env, confusions)
     infogain = next(p for p in policies if isinstance(p, InfoGainPolicy))
-    rows, _ = play(env, [p for p in policies if p is not infogain], plan)
+    rows, runs = play(env, [p for p in policies if p is not infogain], plan)
     folds = sorted({h for _, h, _ in plan})
     if len(folds) > 1:  # with one hand-over per capsule it cannot be scored on grasps it has not heard: not chosen
         crossed = []
         for h in folds:
             fitted = fit_confusions(env, [e for e in plan if e[1] != h])
             crossed += rollout(InfoGainPolicy(env, fitted), env, [e for e in plan if e[1] == h])
-        rows[infogain.name] = summarise(infogain, crossed)
+        rows[infogain.name], runs[infogain.name] = summarise(infogain, crossed), crossed
     env.close()
     best = max(rows, key=lambda n: rows[n]["mean_return"])
-    return confusions, {"name": best, "chosen_on": "agent-train", "mean_return_there": rows[best]["mean_return"]}
+    materials = sorted({e.material for e in runs[best]})
+    by_material = {m: max(runs, key=lambda n: _mean_return(runs[n], m)) for m in materials}
+    return confusions, {"name": best, "chosen_on": "agent-train", "mean_return_there": rows[best]["mean_return"],
+                        "by_material": by_material}
+
+
+def _mean_return(episodes: list[Episode], material: str | None = None) -> float:
+    """Mean return of ``episodes`` (of ``material``'s only, if given)."""
+    return float(np.mean([e.ret for e in episodes if material is None or e.material == material]))
+
+
+def fill_oracle(runs: dict[str, list[Episode]], best_rule: dict) -> dict:
+    """What knowing the fill is worth to the rules: ``best_rule``'s mean return on ``runs``' episodes against the
+    ``fill_oracle``'s, which plays every material's episodes with the rule of highest return on that material on
+    the agent's data (``best_rule["by_material"]``, chosen by :func:`choose_rules`). It knows the answer, so its
+    gap over the best rule is about what shaking each fill its own way can add, for a policy that knew the fill
+    after its first shake; the learned policy's return is shown beside them."""
+    oracle = [e for m, rule in best_rule["by_material"].items() for e in runs[rule] if e.material == m]
+    out = {"best_rule": _mean_return(runs[best_rule["name"]]), "fill_oracle": _mean_return(oracle)}
+    out["gap"] = out["fill_oracle"] - out["best_rule"]
+    if "learned" in runs:
+        out["learned"] = _mean_return(runs["learned"])
+    return out
 
 
 def learned_rows(data: Path, task: dict, models: dict[str, Path], *, noise_gain: float = 0.0, capsules=None,
@@ -320,6 +348,7 @@ def report(rows: dict, runs: dict, plan, best_rule: dict, *, learned: str | None
     if learned is not None:
         result["paired"] = paired(kept_runs)
         result["verdict"] = verdict(kept, result["paired"], best_rule["name"])
+    result["fill_oracle"] = fill_oracle(kept_runs, best_rule)
     return result, kept_runs
 
 

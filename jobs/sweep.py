@@ -10,8 +10,8 @@ env's default, 0.05), then plays every rule and every agent on each benchmark da
 at the task's cost on their own training data too (what of their return there holds on grasps they never heard).
 Writes to ``--out``: ``sweep.json`` (per run, the learned policy's row, its paired differences against the best
 rule and the hindsight-best rule, the verdict, and its return on the agent's data; over runs, mean and IQM with
-bootstrap intervals, and the paired differences with an interval that resamples training seeds and grasps alike),
-``sweep.md`` and
+bootstrap intervals, and the paired differences with an interval that resamples training seeds and grasps alike;
+per data seed, what knowing the fill is worth to the rules, :func:`jobs.benchmark.fill_oracle`), ``sweep.md`` and
 ``pareto.png`` (accuracy against mean seconds: the learned agents at each cost against the rules' fronts).
 """
 
@@ -24,7 +24,7 @@ from pathlib import Path
 
 from nico_shake_env.parallel import EXECUTORS, ordered_map
 
-from .benchmark import choose_rules, learned_rows, measure, report
+from .benchmark import choose_rules, fill_oracle, learned_rows, measure, report
 from .cli import parse_pairs
 from .data import AGENT, BENCHMARK, DATA_ROOT, PlannedDataset, ensure_dataset
 from .plots import pareto_plot
@@ -107,13 +107,14 @@ def main(argv: list[str] | None = None) -> dict:
     confusions, best_rule = choose_rules(agent_data, task, episodes=args.episodes_per_handover, seed=1)
     claimed = {n: p for n, p in models.items() if n.startswith(f"learned@cost{TASK_COST:g}/")}
     there = learned_rows(agent_data, task, claimed, episodes=args.episodes_per_handover, seed=1)
-    runs, fronts = [], None
+    runs, fronts, oracles = [], None, []
     pooled = {"best_rule": {n: [] for n in claimed}, "hindsight_best": {n: [] for n in claimed}}  # per-episode diffs
     grasps = []  # (data seed, capsule, hand-over) of each pooled episode
     for k, data in enumerate(datas):
         rows, episodes, plan = measure(data, agent_data, task, confusions, models, episodes=args.episodes_per_handover)
         fronts = fronts or {n: r for n, r in rows.items() if r["kind"] != "learned"}
         grasps += [(k, capsule, handover) for capsule, handover, _ in plan]
+        oracles.append({"data_seed": k, **fill_oracle(episodes, best_rule)})
         for name in models:
             cost, seed = name.split("@cost")[1].split("/seed")
             result, _ = report(rows, episodes, plan, best_rule, learned=name)
@@ -136,6 +137,7 @@ def main(argv: list[str] | None = None) -> dict:
         "return_diff_vs_hindsight_best": seed_summary([r["vs_hindsight_best"]["return_diff"] for r in claim]),
         "runs_whose_paired_interval_is_above_0": sum(r["vs_best_rule"]["return_diff_ci95"][0] > 0 for r in claim),
         "runs_whose_verdict_holds": sum(r["verdict"]["holds"] for r in claim),
+        "fill_oracle": oracles,  # per data seed: what knowing the fill is worth to the rules
         # over training seeds and grasps at once: what a new agent would gain on new grasps of new recordings
         **{f"pooled_return_diff_vs_{against}": _pooled(diffs, grasps) for against, diffs in pooled.items()},
     }
@@ -175,7 +177,10 @@ def _markdown(summary: dict, claim: list[dict]) -> str:
                                ("hindsight-best rule", summary["pooled_return_diff_vs_hindsight_best"]))),
              f"| runs whose paired interval against the best rule is above 0 | "
              f"{summary['runs_whose_paired_interval_is_above_0']} of {summary['runs']} |",
-             f"| runs whose verdict holds | {summary['runs_whose_verdict_holds']} of {summary['runs']} |", "",
+             f"| runs whose verdict holds | {summary['runs_whose_verdict_holds']} of {summary['runs']} |",
+             *(f"| data seed {o['data_seed']}: fill oracle (each material with its best rule on the agent's data) "
+               f"minus best rule | {o['fill_oracle']:.3f} - {o['best_rule']:.3f} = {o['gap']:+.3f} |"
+               for o in summary["fill_oracle"]), "",
              "| seed | data seed | return | accuracy | vs best rule | 95 % CI | hindsight best | vs it |",
              "|---|---|---|---|---|---|---|---|"]
     for r in claim:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import nico_shake_env  # noqa: F401
-from jobs.benchmark import THRESHOLDS, movement_headroom, paired
+from jobs.benchmark import THRESHOLDS, fill_oracle, movement_headroom, paired
 from jobs.benchmark import main as evaluate_main
 from jobs.stats import iqm, paired_bootstrap, seed_summary, seeds_and_grasps_bootstrap
 from jobs.train import main as train_main
@@ -153,6 +153,17 @@ def test_movement_headroom_is_the_gap_to_shaking_each_material_at_its_own_best_m
     assert head["2"]["gap"] == 0  # one movement: nothing to choose
 
 
+def test_the_fill_oracle_plays_each_material_with_the_rule_chosen_for_it_on_the_agents_data():
+    def episodes(returns):  # one episode each of coins-1 and sand-1, with these returns
+        return [Episode(f"{m}-1", 0, 0, m, m, True, 1.0, 1.0, 1, 1.0, r, ()) for m, r in zip(("coins", "sand"), returns)]
+
+    runs = {"a": episodes([0.9, 0.1]), "b": episodes([0.5, 0.7]), "learned": episodes([0.8, 0.6])}
+    chosen = {"name": "a", "by_material": {"coins": "a", "sand": "b"}}  # as choose_rules picks them
+    head = fill_oracle(runs, chosen)
+    assert head == pytest.approx({"best_rule": 0.5, "fill_oracle": 0.8, "gap": 0.3, "learned": 0.7})
+    assert "learned" not in fill_oracle({k: v for k, v in runs.items() if k != "learned"}, chosen)
+
+
 def test_paired_refuses_policies_that_played_other_episodes():
     def episode(seed):
         return Episode("coins-2", 0, seed, "coins", "coins", True, 1.0, 1.0, 1, 1.0, 0.5, ())
@@ -260,6 +271,7 @@ def test_the_best_rule_scores_information_gain_on_grasps_its_confusions_never_he
     assert fitted[0] == {0, 1} and len(confusions) == 9  # what the benchmark plays hears every agent hand-over
     assert scored == [{0}, {1}] and fitted[1:] == [{1}, {0}]  # each scored hand-over left out of its fit
     assert best["chosen_on"] == "agent-train"
+    assert set(best["by_material"]) == {"coins", "sand"}  # a rule for each material, for the fill oracle
 
 
 def test_tiny_ppo_beats_random_and_is_benchmarked(dataset, agent_data, tmp_path):
