@@ -155,7 +155,8 @@ def test_movement_headroom_is_the_gap_to_shaking_each_material_at_its_own_best_m
 
 def test_the_fill_oracle_plays_each_material_with_the_rule_chosen_for_it_on_the_agents_data():
     def episodes(returns):  # one episode each of coins-1 and sand-1, with these returns
-        return [Episode(f"{m}-1", 0, 0, m, m, True, 1.0, 1.0, 1, 1.0, r, ()) for m, r in zip(("coins", "sand"), returns)]
+        return [Episode(f"{m}-1", 0, 0, m, m, True, 1.0, 1.0, 1, 1.0, r, ())
+                for m, r in zip(("coins", "sand"), returns, strict=True)]
 
     runs = {"a": episodes([0.9, 0.1]), "b": episodes([0.5, 0.7]), "learned": episodes([0.8, 0.6])}
     chosen = {"name": "a", "by_material": {"coins": "a", "sand": "b"}}  # as choose_rules picks them
@@ -370,6 +371,9 @@ def test_the_sweep_trains_seeds_plays_them_on_the_same_episodes_and_summarises_o
     pooled = summary["pooled_return_diff_vs_best_rule"]  # the same differences, its interval over seeds and grasps
     assert pooled["mean"] == pytest.approx(np.mean([r["vs_best_rule"]["return_diff"] for r in claim]))
     assert pooled["ci95"][0] <= pooled["mean"] <= pooled["ci95"][1]
+    (oracle,) = summary["fill_oracle"]  # one data seed: the rules' figures on it
+    assert oracle["data_seed"] == 0
+    assert oracle["best_rule"] == pytest.approx(claim[0]["verdict"]["best_rule_mean_return"])
     assert (tmp_path / "pareto.png").stat().st_size > 0 and (tmp_path / "sweep.md").read_text().count("\n") > 10
     assert (tmp_path / "cost0.2" / "seed1" / "model.zip").is_file()
     again = sweep_main(["--seeds", "2", "--costs", "0.05", "--timesteps", "256", "--workers", "1",
