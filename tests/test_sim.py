@@ -64,7 +64,7 @@ def _pooled(capsule_id, command, stat, seeds=(3, 7, 11), n=6):
 
 # Simulator 4's fill damps the shell (test_a_heavier_fill_damps_the_shells_ring), which takes about 1.4 dB of the
 # heavy fill's loudness: over 6 hand-overs on each seed heavy coins are 4.2-5.7 dB louder than light ones, sand
-# 2.5-5.2 dB, and gravel, whose light capsule is damped least, only 0.8-1.4 dB (2.3-4.5 on simulator 3).
+# 2.5-5.2 dB, and gravel only 0.8-1.4 dB (2.3-4.5 on simulator 3, measured last stop).
 @pytest.mark.parametrize(("material", "margin_db"), [("coins", 1.5), ("gravel", 0.0), ("sand", 1.5)])
 def test_heavier_fills_are_louder(material, margin_db):
     command = ShakeCommand(0, 1.5, 2)
