@@ -2,15 +2,16 @@
 
 Two datasets of the data plan (:mod:`jobs.data`), recorded under ``--data-root`` on first use, play two parts:
 
-- the **agent's training data** choose: the information-gain policy's confusion models are fitted there, and
-  the "best rule" is the rule with the highest mean return there;
+- the **agent's training data** choose: the information-gain policy's confusion models are fitted there, the rule
+  per fill heard picks its rules there, and the "best rule" is the rule with the highest mean return there;
 - the **benchmark data** (clips neither the sensing core nor the agent heard) only measure: every policy plays
   the same episodes, each recorded hand-over of each capsule ``--episodes-per-handover`` times with its seeds.
 
 The rules are fixed ``n`` shakes (1 .. budget), a belief threshold ``tau`` and NICO's vote rule, each at every
-movement of the grid (``fixed-3@45deg-1.5Hz``), greedy information gain (``infogain``) and random. For the
-learned policy, ``paired`` holds its mean difference of return and of accuracy against each of them with a
-paired bootstrap 95 % interval that resamples whole hand-overs within each capsule (:mod:`jobs.stats`).
+movement of the grid (``fixed-3@45deg-1.5Hz``), greedy information gain (``infogain``), the rule per fill heard
+(``fill-rules``: one shake as the best of those rules, then the rule chosen for the material it names) and random.
+For the learned policy, ``paired`` holds its mean difference of return and of accuracy against each of them with
+a paired bootstrap 95 % interval that resamples whole hand-overs within each capsule (:mod:`jobs.stats`).
 
 Writes ``benchmark.json``, ``benchmark.md``, ``confusions.json`` (fitted on the agent's data) and plots; with
 ``--noise-gains`` one set per gain (``g0.1/`` ...).
@@ -30,6 +31,7 @@ from nico_shake_env import MATERIALS, ShakeCommand
 from nico_shake_env.backends import ReplayBackend
 from policies import (
     Episode,
+    FillRulePolicy,
     FixedPolicy,
     InfoGainPolicy,
     LearnedPolicy,
@@ -83,9 +85,10 @@ def summarise(policy, episodes: list[Episode]) -> dict:
     }
 
 
-def rules(env, confusions: dict) -> list:
+def rules(env, confusions: dict, fill: dict | None = None) -> list:
     """Every rule of the benchmark: fixed, threshold and vote at every movement of ``env``'s grid, information
-    gain with ``confusions``, and random."""
+    gain with ``confusions``, random, and with ``fill`` (``{"opening", "by_material"}``: rule names, as
+    :func:`choose_rules` picks them) the rule per fill heard."""
     inner = env.unwrapped
     out = []
     for angle, freq in sorted({(c.angle_deg, c.frequency_hz) for c in inner.commands}):
@@ -93,7 +96,23 @@ def rules(env, confusions: dict) -> list:
         out += [FixedPolicy(env, n, command) for n in range(1, inner.shake_budget + 1)]
         out += [ThresholdPolicy(env, tau, command) for tau in THRESHOLDS]
         out.append(VotePolicy(env, command=command))
+    if fill is not None:
+        out.append(_fill_rules(out, fill))
     return [*out, InfoGainPolicy(env, confusions), RandomPolicy(env, seed=0)]
+
+
+def _fill_rules(one_movement: list, fill: dict) -> FillRulePolicy:
+    """The :class:`~policies.FillRulePolicy` of ``fill``'s rule names, made of the policies ``one_movement``."""
+    by_name = {p.name: p for p in one_movement}
+    return FillRulePolicy(by_name[fill["opening"]], {m: by_name[n] for m, n in fill["by_material"].items()})
+
+
+def _choose_fill(runs: dict[str, list[Episode]]) -> dict:
+    """On ``runs``' episodes of the one-movement rules: the rule of highest mean return (the opening) and each
+    material's rule of highest mean return there."""
+    materials = sorted({e.material for r in runs.values() for e in r})
+    return {"opening": max(runs, key=lambda n: _mean_return(runs[n])),
+            "by_material": {m: max(runs, key=lambda n: _mean_return(runs[n], m)) for m in materials}}
 
 
 def play(env, policies, plan) -> tuple[dict[str, dict], dict[str, list[Episode]]]:
@@ -193,7 +212,8 @@ def markdown(result: dict) -> str:
         o = result["fill_oracle"]
         lines += ["", "What knowing the fill is worth to the rules (each material played with its best rule on the "
                   f"agent's data): fill oracle {o['fill_oracle']:.3f}, best rule {o['best_rule']:.3f}, "
-                  f"gap {o['gap']:+.3f}" + (f"; learned {o['learned']:.3f}" if "learned" in o else "")]
+                  f"gap {o['gap']:+.3f}" + "".join(f"; {n} {o[n]:.3f}" for n in (FillRulePolicy.name, "learned")
+                                                   if n in o)]
     if result.get("verdict"):
         lines += ["", "Verdict: " + ", ".join(f"{k} = {v:.3f}" if isinstance(v, float) else f"{k} = {v}"
                                               for k, v in result["verdict"].items())]
@@ -262,33 +282,37 @@ def _check_benchmark_data(env, data: Path, agent_data: Path) -> None:
 def choose_rules(agent_data: Path, task: dict, *, noise_gain: float = 0.0, capsules=None, episodes: int = 4,
                  seed: int = 1) -> tuple[dict, dict]:
     """On the agent's training data: the information-gain confusions, and the rule of highest mean return
-    there, ``{"name", "chosen_on": "agent-train", "mean_return_there", "by_material"}``: ``by_material`` holds
-    each material's rule of highest return there (for :func:`fill_oracle`).
+    there, ``{"name", "chosen_on": "agent-train", "mean_return_there", "opening", "by_material"}``: ``opening``
+    is the one-movement rule of highest return there and ``by_material`` each material's (the rule per fill heard
+    plays them, :func:`fill_oracle` gives each material's episodes to its rule).
 
-    The information-gain rule's return there is cross-fitted: each hand-over's episodes are played with the
-    confusions of the other hand-overs, as the benchmark plays it on grasps its confusions never heard (fitted
-    and scored on the same episodes, it would be chosen for having learnt their answers). Agent data of one
-    hand-over per capsule leave it out of the choice.
+    The information-gain rule's and the rule per fill's returns there are cross-fitted: each hand-over's episodes
+    are played with the confusions, or the rules, chosen on the other hand-overs, as the benchmark plays them on
+    grasps they were never chosen on (fitted and scored on the same episodes, they would be chosen for having
+    learnt their answers). Agent data of one hand-over per capsule leave both out of the choice.
     """
     env = _replay_env(agent_data, noise_gain=noise_gain, capsules=capsules, **task)
     plan = _plan(env, episodes, seed)
     confusions = fit_confusions(env, plan)
     policies = rules(env, confusions)
+    one = [p for p in policies if isinstance(p, FixedPolicy | ThresholdPolicy | VotePolicy)]
     infogain = next(p for p in policies if isinstance(p, InfoGainPolicy))
     rows, runs = play(env, [p for p in policies if p is not infogain], plan)
+    fill = _choose_fill({p.name: runs[p.name] for p in one})
     folds = sorted({h for _, h, _ in plan})
-    if len(folds) > 1:  # with one hand-over per capsule it cannot be scored on grasps it has not heard: not chosen
-        crossed = []
+    if len(folds) > 1:  # with one hand-over per capsule they cannot be scored on grasps they were not chosen on
+        crossed, heard = [], []
         for h in folds:
-            fitted = fit_confusions(env, [e for e in plan if e[1] != h])
-            crossed += rollout(InfoGainPolicy(env, fitted), env, [e for e in plan if e[1] == h])
+            fold = [e for e in plan if e[1] == h]
+            crossed += rollout(InfoGainPolicy(env, fit_confusions(env, [e for e in plan if e[1] != h])), env, fold)
+            others = {p.name: [e for e in runs[p.name] if e.handover != h] for p in one}
+            heard += rollout(_fill_rules(one, _choose_fill(others)), env, fold)
         rows[infogain.name], runs[infogain.name] = summarise(infogain, crossed), crossed
+        rows[FillRulePolicy.name], runs[FillRulePolicy.name] = summarise(_fill_rules(one, fill), heard), heard
     env.close()
     best = max(rows, key=lambda n: rows[n]["mean_return"])
-    materials = sorted({e.material for e in runs[best]})
-    by_material = {m: max(runs, key=lambda n: _mean_return(runs[n], m)) for m in materials}
     return confusions, {"name": best, "chosen_on": "agent-train", "mean_return_there": rows[best]["mean_return"],
-                        "by_material": by_material}
+                        **fill}
 
 
 def _mean_return(episodes: list[Episode], material: str | None = None) -> float:
@@ -301,12 +325,14 @@ def fill_oracle(runs: dict[str, list[Episode]], best_rule: dict) -> dict:
     ``fill_oracle``'s, which plays every material's episodes with the rule of highest return on that material on
     the agent's data (``best_rule["by_material"]``, chosen by :func:`choose_rules`). It knows the answer, so its
     gap over the best rule is about what shaking each fill its own way can add, for a policy that knew the fill
-    after its first shake; the learned policy's return is shown beside them."""
+    after its first shake; the returns of the rule per fill heard (``fill-rules``, which takes the fill from its
+    first shake) and of the learned policy are shown beside them."""
     oracle = [e for m, rule in best_rule["by_material"].items() for e in runs[rule] if e.material == m]
     out = {"best_rule": _mean_return(runs[best_rule["name"]]), "fill_oracle": _mean_return(oracle)}
     out["gap"] = out["fill_oracle"] - out["best_rule"]
-    if "learned" in runs:
-        out["learned"] = _mean_return(runs["learned"])
+    for name in (FillRulePolicy.name, "learned"):
+        if name in runs:
+            out[name] = _mean_return(runs[name])
     return out
 
 
@@ -322,15 +348,16 @@ def learned_rows(data: Path, task: dict, models: dict[str, Path], *, noise_gain:
     return rows
 
 
-def measure(data: Path, agent_data: Path, task: dict, confusions: dict, models: dict[str, Path], *,
+def measure(data: Path, agent_data: Path, task: dict, confusions: dict, best_rule: dict, models: dict[str, Path], *,
             noise_gain: float = 0.0, capsules=None, episodes: int = 4, seed: int = 0):
-    """On the benchmark data: every rule and every model of ``models`` ({name: model.zip}) on the same episodes.
+    """On the benchmark data: every rule (the rule per fill heard with ``best_rule``'s choice) and every model of
+    ``models`` ({name: model.zip}) on the same episodes.
 
     Returns (rows by name, episodes by name, the plan of (capsule, hand-over, seed))."""
     env = _replay_env(data, noise_gain=noise_gain, capsules=capsules, **task)
     _check_benchmark_data(env, data, agent_data)
     plan = _plan(env, episodes, seed)
-    policies = rules(env, confusions) + _learned(env, models)
+    policies = rules(env, confusions, best_rule) + _learned(env, models)
     rows, runs = play(env, policies, plan)
     env.close()
     return rows, runs, plan
@@ -392,7 +419,8 @@ def main(argv: list[str] | None = None) -> dict:
     for gain in (float(g) for g in args.noise_gains.split(",")):
         common = {"noise_gain": gain, "capsules": capsules, "episodes": args.episodes_per_handover}
         confusions, best_rule = choose_rules(agent_data, task, seed=args.seed + 1, **common)
-        rows, runs, plan = measure(data, agent_data, task, confusions, models, seed=args.seed, **common)
+        rows, runs, plan = measure(data, agent_data, task, confusions, best_rule, models, seed=args.seed,
+                                   **common)
         result, runs = report(rows, runs, plan, best_rule, learned="learned" if models else None, noise_gain=gain,
                               env_kwargs=task)  # the agent's rules every policy played by (its config.json)
         write(result, runs, confusions, args.out if gain == 0 else args.out / f"g{gain:g}")

@@ -74,7 +74,7 @@ def benchmark_plots(result: dict, commands_by_material: dict[str, Counter] | Non
         if pts:
             ax.plot(*zip(*pts, strict=True), ".", color=color, alpha=0.35)
             ax.plot(*zip(*pareto_front(pts), strict=True), "-", color=color, label=f"{kind}, front over movements")
-    for kind, marker in (("infogain", "D"), ("random", "x"), ("learned", "*")):
+    for kind, marker in (("infogain", "D"), ("fill-rules", "s"), ("random", "x"), ("learned", "*")):
         for name, r in rows.items():
             if r["kind"] == kind:
                 ax.plot(r["mean_seconds"], r["accuracy"], marker, color="red" if kind == "learned" else "black",
@@ -126,8 +126,9 @@ def pareto_plot(rules: dict, learned: dict[float, list[tuple[float, float]]], pa
         if pts:
             ax.plot(*zip(*pareto_front(pts), strict=True), "-o", color=color, markersize=3, label=f"{kind} front")
     for name, r in rules.items():
-        if r["kind"] == "infogain":
-            ax.plot(r["mean_seconds"], r["accuracy"], "D", color="black", label=name)
+        if r["kind"] in ("infogain", "fill-rules"):
+            ax.plot(r["mean_seconds"], r["accuracy"], "D" if r["kind"] == "infogain" else "s", color="black",
+                    label=name)
     for cost, pts in sorted(learned.items()):
         x, y = np.array(pts).T
         (x0, x1, x2), (y0, y1, y2) = np.percentile(x, [25, 50, 75]), np.percentile(y, [25, 50, 75])

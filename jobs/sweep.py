@@ -111,7 +111,8 @@ def main(argv: list[str] | None = None) -> dict:
     pooled = {"best_rule": {n: [] for n in claimed}, "hindsight_best": {n: [] for n in claimed}}  # per-episode diffs
     grasps = []  # (data seed, capsule, hand-over) of each pooled episode
     for k, data in enumerate(datas):
-        rows, episodes, plan = measure(data, agent_data, task, confusions, models, episodes=args.episodes_per_handover)
+        rows, episodes, plan = measure(data, agent_data, task, confusions, best_rule, models,
+                                       episodes=args.episodes_per_handover)
         fronts = fronts or {n: r for n, r in rows.items() if r["kind"] != "learned"}
         grasps += [(k, capsule, handover) for capsule, handover, _ in plan]
         oracles.append({"data_seed": k, **fill_oracle(episodes, best_rule)})

@@ -14,7 +14,7 @@ COMMIT = 0  # NicoShake-v0's commit action
 
 
 class Policy(Protocol):
-    """``name`` labels results; ``kind`` is one of fixed, threshold, vote, random, learned."""
+    """``name`` labels results; ``kind`` is one of fixed, threshold, vote, fill-rules, infogain, random, learned."""
 
     name: str
     kind: str

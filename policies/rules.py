@@ -1,4 +1,5 @@
-"""Hand-written shaking policies: fixed shaking, a belief threshold, NICO's vote rule, and random."""
+"""Hand-written shaking policies: fixed shaking, a belief threshold, NICO's vote rule, a rule per fill heard, and
+random."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from nico_shake_env import ShakeCommand
 
 from .base import COMMIT, action_of
 
-__all__ = ["PAPER_COMMAND", "FixedPolicy", "RandomPolicy", "ThresholdPolicy", "VotePolicy"]
+__all__ = ["PAPER_COMMAND", "FillRulePolicy", "FixedPolicy", "RandomPolicy", "ThresholdPolicy", "VotePolicy"]
 
 PAPER_COMMAND = ShakeCommand(0.0, 1.0, 1)  # the paper's movement: wrist at 0 degrees, about 1 Hz
 
@@ -75,6 +76,32 @@ class VotePolicy(_OneCommand):
             self._history.append(info["predicted_material"])
         last = self._history[-self.votes:]
         return COMMIT if len(last) == self.votes and len(set(last)) == 1 else self._action
+
+
+class FillRulePolicy:
+    """Shake once as ``opening`` would, then go on as the rule of ``by_material`` for the material the belief names
+    after that shake: each fill shaken its own way, with the fill heard rather than given (the fill oracle of
+    :func:`jobs.benchmark.fill_oracle` is given it). The rules are policies of the same env; a rule that would
+    commit after one shake commits then."""
+
+    kind = "fill-rules"
+    name = "fill-rules"
+
+    def __init__(self, opening, by_material: dict) -> None:
+        self.opening, self.by_material = opening, by_material
+        self.reset()
+
+    def reset(self) -> None:
+        self._rule = None
+        for rule in (self.opening, *self.by_material.values()):
+            rule.reset()
+
+    def act(self, obs: np.ndarray, info: dict) -> int:
+        if info["shakes"] == 0:
+            return self.opening.act(obs, info)
+        if self._rule is None:
+            self._rule = self.by_material[info["predicted_material"]]
+        return self._rule.act(obs, info)
 
 
 @dataclass

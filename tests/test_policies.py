@@ -16,6 +16,7 @@ from nico_shake_env.bootstrap import group_bootstrap
 from nico_shake_env.record import record
 from policies import (
     Episode,
+    FillRulePolicy,
     FixedPolicy,
     InfoGainPolicy,
     LearnedPolicy,
@@ -158,11 +159,34 @@ def test_the_fill_oracle_plays_each_material_with_the_rule_chosen_for_it_on_the_
         return [Episode(f"{m}-1", 0, 0, m, m, True, 1.0, 1.0, 1, 1.0, r, ())
                 for m, r in zip(("coins", "sand"), returns, strict=True)]
 
-    runs = {"a": episodes([0.9, 0.1]), "b": episodes([0.5, 0.7]), "learned": episodes([0.8, 0.6])}
+    runs = {"a": episodes([0.9, 0.1]), "b": episodes([0.5, 0.7]), "learned": episodes([0.8, 0.6]),
+            "fill-rules": episodes([0.9, 0.3])}
     chosen = {"name": "a", "by_material": {"coins": "a", "sand": "b"}}  # as choose_rules picks them
     head = fill_oracle(runs, chosen)
-    assert head == pytest.approx({"best_rule": 0.5, "fill_oracle": 0.8, "gap": 0.3, "learned": 0.7})
+    assert head == pytest.approx({"best_rule": 0.5, "fill_oracle": 0.8, "gap": 0.3, "learned": 0.7,
+                                  "fill-rules": 0.6})  # the rule per fill heard beside it
     assert "learned" not in fill_oracle({k: v for k, v in runs.items() if k != "learned"}, chosen)
+
+
+def test_the_rule_per_fill_opens_with_one_rule_then_keeps_to_the_rule_of_the_fill_its_first_shake_names():
+    class Rule:  # shakes with its action until the shake count reaches its length, then commits
+        def __init__(self, action, length):
+            self.action, self.length, self.resets = action, length, 0
+
+        def reset(self):
+            self.resets += 1
+
+        def act(self, obs, info):
+            return 0 if info["shakes"] >= self.length else self.action
+
+    opening, coins, sand = Rule(5, 1), Rule(7, 2), Rule(9, 3)
+    policy = FillRulePolicy(opening, {"coins": coins, "sand": sand})
+    heard = [{"shakes": 0, "predicted_material": "coins"}, {"shakes": 1, "predicted_material": "sand"},
+             {"shakes": 2, "predicted_material": "coins"}, {"shakes": 3, "predicted_material": "coins"}]
+    assert [policy.act(None, i) for i in heard] == [5, 9, 9, 0]  # sand's rule after the first shake, to its end
+    policy.reset()
+    assert {opening.resets, coins.resets, sand.resets} == {2}  # every rule starts again with the episode
+    assert [policy.act(None, i) for i in ({"shakes": 0}, {"shakes": 1, "predicted_material": "coins"})] == [5, 7]
 
 
 def test_paired_refuses_policies_that_played_other_episodes():
@@ -236,43 +260,55 @@ def test_benchmark_writes_the_fields_and_plays_every_policy_on_the_same_episodes
     moves = {f"{a:g}deg-{f:g}Hz" for a in (0, 45, 90) for f in (0.75, 1, 1.5)}
     expected = ({f"fixed-{n}@{m}" for n in range(1, BUDGET + 1) for m in moves}
                 | {f"threshold-{t:g}@{m}" for t in THRESHOLDS for m in moves} | {f"vote-3@{m}" for m in moves}
-                | {"infogain", "random"})
+                | {"infogain", "fill-rules", "random"})
     assert set(saved["policies"]) == expected
     for name, row in saved["policies"].items():
-        assert row["episodes"] == 4 and row["kind"] in ("fixed", "threshold", "vote", "infogain", "random"), name
+        assert row["episodes"] == 4 and row["kind"] in ("fixed", "threshold", "vote", "infogain", "fill-rules",
+                                                         "random"), name
         lo, hi = row["accuracy_ci95"]
         assert 0 <= lo <= row["accuracy"] <= hi <= 1
     assert saved["policies"]["fixed-2@45deg-1.5Hz"]["movement"] == [45.0, 1.5]
     assert saved["best_rule"]["chosen_on"] == "agent-train" and saved["best_rule"]["name"] in expected
+    assert saved["fill_oracle"]["fill-rules"] == pytest.approx(saved["policies"]["fill-rules"]["mean_return"])
     assert (tmp_path / "benchmark.md").read_text().startswith("| policy |")
     assert (tmp_path / "tradeoff.png").stat().st_size > 0 and (tmp_path / "confusions.json").is_file()
     assert InfoGainPolicy.load_confusions(tmp_path / "confusions.json").keys() == {
         (float(a), float(f)) for a in (0, 45, 90) for f in (0.75, 1, 1.5)}
 
 
-def test_the_best_rule_scores_information_gain_on_grasps_its_confusions_never_heard(agent_data, monkeypatch):
+def test_the_best_rule_scores_information_gain_and_the_rule_per_fill_on_grasps_they_were_not_chosen_on(
+        agent_data, monkeypatch):
     import jobs.benchmark as bench
 
-    fitted, scored = [], []
-    fit, roll = bench.fit_confusions, bench.rollout
+    fitted, chosen, scored = [], [], {"infogain": [], "fill-rules": []}
+    fit, choose, roll = bench.fit_confusions, bench._choose_fill, bench.rollout
 
     def spy_fit(env, plan, **kw):
         fitted.append({h for _, h, _ in plan})
         return fit(env, plan, **kw)
 
+    def spy_choose(runs):
+        chosen.append({e.handover for r in runs.values() for e in r})
+        return choose(runs)
+
     def spy_rollout(policy, env, plan):
-        if isinstance(policy, InfoGainPolicy):
-            scored.append({h for _, h, _ in plan})
+        if policy.name in scored:
+            scored[policy.name].append({h for _, h, _ in plan})
         return roll(policy, env, plan)
 
     monkeypatch.setattr(bench, "fit_confusions", spy_fit)
+    monkeypatch.setattr(bench, "_choose_fill", spy_choose)
     monkeypatch.setattr(bench, "rollout", spy_rollout)
     task = {"env_id": "nico_shake_env:NicoShake-v1", "shake_budget": BUDGET}
     confusions, best = bench.choose_rules(agent_data, task, capsules=CAPS, episodes=1)
     assert fitted[0] == {0, 1} and len(confusions) == 9  # what the benchmark plays hears every agent hand-over
-    assert scored == [{0}, {1}] and fitted[1:] == [{1}, {0}]  # each scored hand-over left out of its fit
+    assert chosen[0] == {0, 1}  # and so are the rules per fill it plays
+    for name in scored:  # each scored hand-over left out of its choice
+        assert scored[name] == [{0}, {1}]
+    assert fitted[1:] == [{1}, {0}] and chosen[1:] == [{1}, {0}]
     assert best["chosen_on"] == "agent-train"
     assert set(best["by_material"]) == {"coins", "sand"}  # a rule for each material, for the fill oracle
+    assert "@" in best["opening"] and all("@" in rule for rule in best["by_material"].values())  # one movement each
 
 
 def test_tiny_ppo_beats_random_and_is_benchmarked(dataset, agent_data, tmp_path):
