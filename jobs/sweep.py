@@ -11,8 +11,9 @@ at the task's cost on their own training data too (what of their return there ho
 Writes to ``--out``: ``sweep.json`` (per run, the learned policy's row, its paired differences against the best
 rule and the hindsight-best rule, the verdict, and its return on the agent's data; over runs, mean and IQM with
 bootstrap intervals, and the paired differences with an interval that resamples training seeds and grasps alike;
-per data seed, what knowing the fill is worth to the rules, :func:`jobs.benchmark.fill_oracle`), ``sweep.md`` and
-``pareto.png`` (accuracy against mean seconds: the learned agents at each cost against the rules' fronts).
+per data seed, what knowing the fill is worth to the rules and what hearing it is,
+:func:`jobs.benchmark.fill_oracle`), ``sweep.md`` and ``pareto.png`` (accuracy against mean seconds: the learned
+agents at each cost against the rules' fronts).
 """
 
 from __future__ import annotations
@@ -180,8 +181,8 @@ def _markdown(summary: dict, claim: list[dict]) -> str:
              f"{summary['runs_whose_paired_interval_is_above_0']} of {summary['runs']} |",
              f"| runs whose verdict holds | {summary['runs_whose_verdict_holds']} of {summary['runs']} |",
              *(f"| data seed {o['data_seed']}: fill oracle (each material with its best rule on the agent's data) "
-               f"minus best rule | {o['fill_oracle']:.3f} - {o['best_rule']:.3f} = {o['gap']:+.3f} |"
-               for o in summary["fill_oracle"]), "",
+               f"minus best rule; the rule per fill heard | {o['fill_oracle']:.3f} - {o['best_rule']:.3f} = "
+               f"{o['gap']:+.3f}; {o['fill-rules']:.3f} |" for o in summary["fill_oracle"]), "",
              "| seed | data seed | return | accuracy | vs best rule | 95 % CI | hindsight best | vs it |",
              "|---|---|---|---|---|---|---|---|"]
     for r in claim:

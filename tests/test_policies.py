@@ -410,6 +410,7 @@ def test_the_sweep_trains_seeds_plays_them_on_the_same_episodes_and_summarises_o
     (oracle,) = summary["fill_oracle"]  # one data seed: the rules' figures on it
     assert oracle["data_seed"] == 0
     assert oracle["best_rule"] == pytest.approx(claim[0]["verdict"]["best_rule_mean_return"])
+    assert "fill-rules" in oracle  # and what hearing the fill is worth
     assert (tmp_path / "pareto.png").stat().st_size > 0 and (tmp_path / "sweep.md").read_text().count("\n") > 10
     assert (tmp_path / "cost0.2" / "seed1" / "model.zip").is_file()
     again = sweep_main(["--seeds", "2", "--costs", "0.05", "--timesteps", "256", "--workers", "1",
