@@ -2,13 +2,14 @@
 
 A linear probe per movement of the grid (a shrunk linear discriminant on standardised features), fitted on one
 dataset's clips of the two materials and scored on each other dataset's clips by balanced accuracy over the two:
-once on the shipped core's shake embeddings (what its belief is built from), once on log-mel statistics of the
-clip (mean, standard deviation and 95th percentile of 40 mel bands of the two ears' mix: what the audio holds). A
-movement where the log-mel probe is well above the core's is one where the core loses a cue the world has; a
-movement that is best on every test dataset is one a policy could choose by.
+once on the sensing core's shake embeddings (what its belief is built from; the shipped core's, or those of
+``--sensing PT``), once on log-mel statistics of the clip (mean, standard deviation and 95th percentile of 40 mel
+bands of the two ears' mix: what the audio holds). A movement where the log-mel probe is well above the core's is
+one where the core loses a cue the world has; a movement that is best on every test dataset is one a policy could
+choose by.
 
     python benchmarks/pair_probe.py --train data/agent-train-8h --test data/benchmark-4h-s13,data/benchmark-4h-s14 \
-        [--pair sand,sugar]
+        [--pair sand,sugar] [--sensing PT]
 """
 
 from __future__ import annotations
@@ -25,11 +26,12 @@ from nico_shake_env.envs import embeddings
 SHRINK = 0.1  # share of the mean variance added to the covariance's diagonal
 
 
-def clips(root: Path, pair: tuple[str, str]) -> dict[str, np.ndarray]:
-    """The dataset's clips of the two materials: "embedding" (n, E) of the shipped core, "logmel" (n, 120),
+def clips(root: Path, pair: tuple[str, str], sensing: Path | None = None) -> dict[str, np.ndarray]:
+    """The dataset's clips of the two materials: "embedding" (n, E) of the core (``sensing``'s checkpoint or the
+    shipped one), "logmel" (n, 120),
     "label" (n,) 0 or 1 (the pair's order) and "movement" (n,) as ``"45deg-1.5Hz"``."""
     dataset = open_dataset(root)
-    with np.load(embeddings.fill(root)) as saved:  # computed by the shipped core where not cached yet
+    with np.load(embeddings.fill(root, sensing=sensing)) as saved:  # computed where not cached yet
         by_id = dict(zip(saved["clip_ids"], saved["embeddings"], strict=True))
     out: dict[str, list] = {"embedding": [], "logmel": [], "label": [], "movement": []}
     for i, row in enumerate(dataset.rows):
@@ -77,14 +79,16 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--train", type=Path, required=True, help="the dataset the probes are fitted on")
     ap.add_argument("--test", required=True, help="comma-separated datasets the probes are scored on")
     ap.add_argument("--pair", default="sand,sugar", help="two materials (default %(default)s)")
+    ap.add_argument("--sensing", type=Path, default=None, help="a core's checkpoint (default: the shipped core)")
     args = ap.parse_args(argv)
     pair = tuple(args.pair.split(","))
     if len(pair) != 2:
         ap.error(f"--pair names two materials, got {args.pair!r}")
     tests = [Path(p) for p in args.test.split(",")]
-    train, scored = clips(args.train, pair), [clips(p, pair) for p in tests]
+    train, scored = clips(args.train, pair, args.sensing), [clips(p, pair, args.sensing) for p in tests]
     results = {}
-    for feature, what in (("embedding", "the core's shake embeddings"), ("logmel", "log-mel statistics")):
+    core = args.sensing or "the shipped core"
+    for feature, what in (("embedding", f"{core}'s shake embeddings"), ("logmel", "log-mel statistics")):
         results[feature] = probe(train, scored, feature)
         print(f"\n{pair[0]} against {pair[1]}, one shake, on {what}: balanced accuracy per movement "
               f"(fitted on {args.train})\n")

@@ -403,6 +403,33 @@ def test_a_datasets_embeddings_filled_on_two_workers_are_what_the_env_would_enco
     assert _same(heard, _rollout(_make("replay", data), 4, [2, 6, 0]))
     assert embeddings.fill(data, workers=2) == kept  # nothing missing: nothing encoded
 
+def test_a_datasets_embeddings_can_be_filled_for_another_core(dataset, tmp_path, monkeypatch):
+    import shutil
+
+    import torch
+
+    from classifiers import SensingCore
+    from nico_shake_env.dataset import open_dataset
+    from nico_shake_env.envs import embeddings
+
+    data = shutil.copytree(dataset, tmp_path / "data", ignore=shutil.ignore_patterns("embeddings"))
+    other = SensingCore.load_default()
+    with torch.no_grad():
+        for tensor in other.model.parameters():
+            tensor.mul_(1.01)  # another core: other weights, another cache file
+    other.save(tmp_path / "other.pt")
+    for name in ("_STORES", "_ON_DISK"):
+        monkeypatch.setattr(embeddings, name, {})
+    kept = embeddings.fill(data, workers=1, sensing=tmp_path / "other.pt")
+    reloaded = SensingCore.load(tmp_path / "other.pt")
+    assert kept.name.startswith(embeddings.weights_key(reloaded)[:16])
+    assert not kept.name.startswith(embeddings.weights_key(SensingCore.load_default())[:16])
+    ds = open_dataset(data)
+    with np.load(kept) as saved:
+        first = dict(zip(saved["clip_ids"], saved["embeddings"], strict=True))[ds.rows[0].clip_id]
+    assert np.allclose(first, reloaded.encode(ds.audio(0), ds.sample_rate).numpy(), atol=1e-6)
+
+
 def test_belief_noise_perturbs_only_the_belief_and_keeps_its_sense(dataset):
     from nico_shake_env.wrappers import BeliefNoise
 

@@ -76,33 +76,37 @@ def save(weights: str, dataset_root: str | Path, manifest_sha256: str) -> None:
     _ON_DISK[path] = len(ids)
 
 
-def fill(dataset_root: str | Path, *, workers: int = 2) -> Path:
-    """Compute the shipped core's embeddings of every clip of a dataset not yet in its cache file, on ``workers``
-    processes, and keep them there; returns the cache file. The same as an env would compute one by one."""
-    from classifiers import SensingCore
-
+def fill(dataset_root: str | Path, *, workers: int = 2, sensing: str | Path | None = None) -> Path:
+    """Compute a core's embeddings (``sensing``: a checkpoint; None: the shipped core) of every clip of a dataset
+    not yet in its cache file, on ``workers`` processes, and keep them there; returns the cache file. The same as
+    an env would compute one by one."""
     from ..dataset import open_dataset
     from ..parallel import ordered_map
 
     dataset = open_dataset(dataset_root)
-    weights, sha = weights_key(SensingCore.load_default()), dataset.manifest_sha256
+    weights, sha = weights_key(_load(sensing)), dataset.manifest_sha256
     known = store(weights, dataset.root, sha)
     missing = [i for i, row in enumerate(dataset.rows) if f"{sha[:16]}/{row.clip_id}" not in known]
-    chunks = [(str(dataset.root), part) for part in np.array_split(missing, max(workers, 1)) if len(part)]
-    for part, vectors in zip((p for _, p in chunks), ordered_map(_encode, chunks, workers=workers), strict=True):
+    chunks = [(str(dataset.root), part, sensing) for part in np.array_split(missing, max(workers, 1)) if len(part)]
+    for part, vectors in zip((p for _, p, _ in chunks), ordered_map(_encode, chunks, workers=workers), strict=True):
         for i, vector in zip(part, vectors, strict=True):
             known[f"{sha[:16]}/{dataset.rows[i].clip_id}"] = torch.from_numpy(vector)
     save(weights, dataset.root, sha)
     return cache_file(dataset.root, weights, sha)
 
 
-def _encode(job: tuple[str, np.ndarray]) -> np.ndarray:
-    """A worker's part of :func:`fill`: the shipped core's embeddings (n, E) of the dataset's rows ``job[1]``."""
+def _load(sensing: str | Path | None):
+    """The core of a checkpoint, or the shipped one."""
     from classifiers import SensingCore
 
+    return SensingCore.load_default() if sensing is None else SensingCore.load(sensing)
+
+
+def _encode(job: tuple[str, np.ndarray, str | Path | None]) -> np.ndarray:
+    """A worker's part of :func:`fill`: a core's embeddings (n, E) of the dataset's rows ``job[1]``."""
     from ..dataset import open_dataset
 
     torch.set_num_threads(1)
-    root, rows = job
-    core, dataset = SensingCore.load_default(), open_dataset(root)
+    root, rows, sensing = job
+    core, dataset = _load(sensing), open_dataset(root)
     return np.stack([core.encode(dataset.audio(int(i)), dataset.sample_rate).numpy() for i in rows])
