@@ -82,7 +82,8 @@ class FillRulePolicy:
     """Shake once as ``opening`` would, then go on as the rule of ``by_material`` for the material the belief names
     after that shake: each fill shaken its own way, with the fill heard rather than given (the fill oracle of
     :func:`jobs.benchmark.fill_oracle` is given it). The rules are policies of the same env; a rule that would
-    commit after one shake commits then."""
+    commit after one shake commits then, and a material without a rule (not among those it was chosen on) goes on
+    with the opening rule."""
 
     kind = "fill-rules"
     name = "fill-rules"
@@ -100,7 +101,7 @@ class FillRulePolicy:
         if info["shakes"] == 0:
             return self.opening.act(obs, info)
         if self._rule is None:
-            self._rule = self.by_material[info["predicted_material"]]
+            self._rule = self.by_material.get(info["predicted_material"], self.opening)
         return self._rule.act(obs, info)
 
 

@@ -187,6 +187,8 @@ def test_the_rule_per_fill_opens_with_one_rule_then_keeps_to_the_rule_of_the_fil
     policy.reset()
     assert {opening.resets, coins.resets, sand.resets} == {2}  # every rule starts again with the episode
     assert [policy.act(None, i) for i in ({"shakes": 0}, {"shakes": 1, "predicted_material": "coins"})] == [5, 7]
+    policy.reset()  # a fill it has no rule for: the opening rule goes on, and commits after its one shake
+    assert [policy.act(None, i) for i in ({"shakes": 0}, {"shakes": 1, "predicted_material": "rice"})] == [5, 0]
 
 
 def test_paired_refuses_policies_that_played_other_episodes():
