@@ -20,6 +20,7 @@ from pathlib import Path
 import librosa
 import numpy as np
 
+from nico_shake_env import ShakeCommand
 from nico_shake_env.dataset import open_dataset
 from nico_shake_env.envs import embeddings
 
@@ -28,8 +29,8 @@ SHRINK = 0.1  # share of the mean variance added to the covariance's diagonal
 
 def clips(root: Path, pair: tuple[str, str], sensing: Path | None = None) -> dict[str, np.ndarray]:
     """The dataset's clips of the two materials: "embedding" (n, E) of the core (``sensing``'s checkpoint or the
-    shipped one), "logmel" (n, 120),
-    "label" (n,) 0 or 1 (the pair's order) and "movement" (n,) as ``"45deg-1.5Hz"``."""
+    shipped one), "logmel" (n, 120), "label" (n,) 0 or 1 (the pair's order) and "movement" (n, 2): angle and
+    frequency."""
     dataset = open_dataset(root)
     with np.load(embeddings.fill(root, sensing=sensing)) as saved:  # computed where not cached yet
         by_id = dict(zip(saved["clip_ids"], saved["embeddings"], strict=True))
@@ -43,7 +44,7 @@ def clips(root: Path, pair: tuple[str, str], sensing: Path | None = None) -> dic
         out["embedding"].append(by_id[row.clip_id])
         out["logmel"].append(np.concatenate([mel.mean(axis=1), mel.std(axis=1), np.percentile(mel, 95, axis=1)]))
         out["label"].append(pair.index(row.material))
-        out["movement"].append(f"{row.angle_deg:g}deg-{row.frequency_hz:g}Hz")
+        out["movement"].append((row.angle_deg, row.frequency_hz))
     return {k: np.asarray(v) for k, v in out.items()}
 
 
@@ -64,13 +65,16 @@ def balanced_accuracy(predicted: np.ndarray, y: np.ndarray) -> float:
 
 
 def probe(train: dict, tests: list[dict], feature: str) -> dict[str, list[float]]:
-    """{movement: [balanced accuracy on each test dataset]}, one probe per movement fitted on ``train``."""
+    """{movement name: [balanced accuracy on each test dataset]}, one probe per movement fitted on ``train``."""
     out = {}
-    for move in sorted(set(train["movement"]), key=lambda m: [float(v) for v in m.replace("Hz", "").split("deg-")]):
-        at = train["movement"] == move
+    for move in sorted(set(map(tuple, train["movement"]))):
+        at = (train["movement"] == move).all(axis=1)
         predict = fit(train[feature][at], train["label"][at])
-        out[move] = [balanced_accuracy(predict(t[feature][t["movement"] == move]), t["label"][t["movement"] == move])
-                     for t in tests]
+        scores = []
+        for t in tests:
+            there = (t["movement"] == move).all(axis=1)
+            scores.append(balanced_accuracy(predict(t[feature][there]), t["label"][there]))
+        out[ShakeCommand(*move, 1).movement] = scores
     return out
 
 
