@@ -45,6 +45,8 @@ def clips(root: Path, pair: tuple[str, str], sensing: Path | None = None) -> dic
         out["logmel"].append(np.concatenate([mel.mean(axis=1), mel.std(axis=1), np.percentile(mel, 95, axis=1)]))
         out["label"].append(pair.index(row.material))
         out["movement"].append((row.angle_deg, row.frequency_hz))
+    if missing := [m for m in pair if m not in {pair[label] for label in out["label"]}]:
+        raise SystemExit(f"{root} holds no clips of {missing}: the probe needs both materials of --pair")
     return {k: np.asarray(v) for k, v in out.items()}
 
 
@@ -90,6 +92,10 @@ def main(argv: list[str] | None = None) -> dict:
         ap.error(f"--pair names two materials, got {args.pair!r}")
     tests = [Path(p) for p in args.test.split(",")]
     train, scored = clips(args.train, pair, args.sensing), [clips(p, pair, args.sensing) for p in tests]
+    for path, t in zip([args.train, *tests], [train, *scored], strict=True):
+        for move in set(map(tuple, train["movement"])):
+            if len(set(t["label"][(t["movement"] == move).all(axis=1)])) < 2:
+                ap.error(f"{path} has no clips of both {pair} at {ShakeCommand(*move, 1).movement}")
     results = {}
     core = args.sensing or "the shipped core"
     for feature, what in (("embedding", f"{core}'s shake embeddings"), ("logmel", "log-mel statistics")):
