@@ -64,8 +64,14 @@ class MaterialModel:
     click_gain: float  # rigid-body radiation of the grain during contact, relative to the modes (tuned)
     granular: bool = False  # too many grains to simulate: a stochastic layer renders them
     grain_band: tuple[float, float] = (0.0, 0.0)  # granular layer: centre frequency (Hz) and Q
-    # Radius of curvature (m) where a grain touches, which sets its Hertz contact time; None: the sphere of its mass
-    contact_radius: float | None = None
+    # Radius of curvature (m) where a grain touches, which sets its Hertz contact time: (smallest, largest), drawn
+    # log-uniformly per impact (a tumbling grain meets the wall with any part of it); None: the sphere of its mass
+    contact_radius: tuple[float, float] | None = None
+
+    @property
+    def slides(self) -> bool:
+        """A grain that is not round (a shard, a disc, a nut) cannot roll: it slides along the wall and scrapes."""
+        return self.shape != "sphere" and not self.granular
 
     def grain_count(self, weight_g: float) -> int:
         """Number of real grains in a fill of ``weight_g`` grams (at least 1)."""
@@ -143,13 +149,15 @@ MATERIAL_MODELS: dict[str, MaterialModel] = {
     # lowest bending mode, 0.16 h / L^2 sqrt(E / rho (1 - nu^2)) with h = 1.5 mm, L = 6 mm, is near 36 kHz: it does
     # not ring audibly. Simulator 2 still gave it tuned modes at 7.2, 11.5 and 16.5 kHz; simulator 3 has none, so a
     # shard is heard as what it is, the brief contact click of a hard few-millimetre fragment and the shell it rings
-    # (a Hertz contact of 0.1 g on polypropylene lasts about 80 us: a click flat to about 10 kHz). A shard meets the
-    # wall with an edge or a corner, whose radius of curvature (about 0.1 mm on a fresh fracture edge, as its corners
-    # chip) is far below the 2.2 mm of a sphere of its mass, and a contact of smaller radius is softer and lasts
-    # longer (t_c ~ R^-1/5: 1.9x), so a shard excites the shell's upper modes less than a round pebble does.
+    # (a Hertz contact of 0.1 g on polypropylene lasts about 80 us: a click flat to about 10 kHz). A tumbling shard
+    # meets the wall with whatever part of it comes first: a corner or a fresh fracture edge (radius of curvature
+    # about 0.1 mm), or one of its two broad faces, slightly domed (a radius of a few mm, like a pebble's 2.2 mm).
+    # So its contact radius is drawn per impact from 0.1 to 3 mm (simulator 4 took every impact on a 0.1 mm edge,
+    # 1.9x longer than a pebble's: t_c ~ R^-1/5): a shard's clicks are as bright as a pebble's or duller, impact by
+    # impact. A shard cannot roll: where it slides along the wall, its edge scrapes (``audio.friction``).
     "glass": MaterialModel(
         "glass", "box", (0.003, 0.0025, 0.00075), 2500.0 * 0.006 * 0.005 * 0.0015, 2500.0, 70e9, 0.22,
-        0.45, 0.4, mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=1.0, contact_radius=0.0001,
+        0.45, 0.4, mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=1.0, contact_radius=(0.0001, 0.003),
     ),
     # Fine gravel, 4-6 mm (ISO 14688 fine gravel 2-6.3 mm), quartz 2.65 g/cm^3, E ~ 50 GPa. A 5 mm quartz grain's
     # lowest elastic mode (2.65 c_s / (2 pi a), c_s ~ 4 km/s) is near 0.7 MHz, far above hearing, like a glass

@@ -83,7 +83,10 @@ def grain_impacts(
     wall_share = min(1.0, k ** (-1 / 3))
     on_shell = impacts.on_shell[idx] & (rng.uniform(0, 1, len(idx)) < wall_share)
     grain_mass = contents.proxy_mass / max(k, 1.0)
-    r_grain = m.contact_radius or float(np.cbrt(3 * grain_mass / (4 * np.pi * m.density)))
+    if m.contact_radius is None:
+        r_grain = float(np.cbrt(3 * grain_mass / (4 * np.pi * m.density)))
+    else:
+        r_grain = np.exp(rng.uniform(*np.log(m.contact_radius), size=len(idx)))
     e_wall = _effective_modulus(m.youngs_modulus, m.poisson, shell.youngs_modulus, shell.poisson)
     e_grain = _effective_modulus(m.youngs_modulus, m.poisson, m.youngs_modulus, m.poisson)
     m_eff = np.where(on_shell, grain_mass, grain_mass / 2)
@@ -141,13 +144,17 @@ def render_modes(
     n_samples: int,
     sample_rate: int,
     click_gain: float,
+    wall_force: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Sound (n_samples,) at the capsule, in newtons of modal force (the caller scales it to pressure)."""
+    """Sound (n_samples,) at the capsule, in newtons of modal force (the caller scales it to pressure);
+    ``wall_force`` (n_samples,) is a further force on the shell (grains scraping it) that rings it as impacts do."""
     sr = sample_rate
     shell_force = _pulse_train(
         single.time_s, single.impulse * np.where(single.on_shell, 1.0, PILE_TRANSFER), single.width_s,
         n_samples, sr,
     )
+    if wall_force is not None:
+        shell_force += wall_force
     out = ring_shell(shell_force, shell, shell_t60_scale, sr)
     grain_force = np.zeros(n_samples)
     for fam in range(len(voice.freqs)):

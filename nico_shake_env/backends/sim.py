@@ -16,6 +16,7 @@ import numpy as np
 
 from ..audio.ambient import ego_noise, office_background
 from ..audio.binaural import spatialize
+from ..audio.friction import scrape_force
 from ..audio.granular import render_granular
 from ..audio.mixing import ExternalNoise
 from ..audio.modal import GrainVoice, grain_impacts, render_modes
@@ -153,9 +154,11 @@ class SimBackend:
             )
         else:
             single = grain_impacts(impacts, contents, shaker.scene.shell, rng)
+            scrape = (scrape_force(log, contents, rng, start_step=start, n_samples=n, sample_rate=sr)
+                      if contents.material.slides else None)
             source = render_modes(
                 single, st.voice, shaker.scene.shell, shell_t60_scale=st.shell_t60_scale, n_samples=n,
-                sample_rate=sr, click_gain=contents.material.click_gain,
+                sample_rate=sr, click_gain=contents.material.click_gain, wall_force=scrape,
             )
         clock = self._lap("synthesis", clock)
         audio = spatialize(source * PASCAL_PER_NEWTON, log.capsule_pos[start:], sr)

@@ -1,0 +1,37 @@
+"""Friction sound: grains that cannot roll scrape the wall as they slide along it.
+
+A round grain (a pebble, a bead) rolls along the shell's wall and is heard only when it strikes it. A shard, a
+coin or a nut cannot roll: where it moves along the wall it slides, and its edge sticks and slips on the
+polypropylene many times a millimetre, a scratch heard through the shell's ring. Its force is noise whose power
+follows the friction power ``mu N v`` of the sliding contacts, which MuJoCo gives step by step: the normal force of
+each proxy on the shell and its speed relative to the capsule. A proxy of ``k`` grains scrapes as ``k`` grains
+sharing its load, whose noises add in power, so the proxy's friction power sets the level whatever ``k`` is.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..physics.scene import Contents
+from ..physics.shaker import PhysicsLog
+
+__all__ = ["SCRAPE_GAIN", "scrape_force"]
+
+# Scratch force (N rms) per square root of friction power (W), tuned: an edge's scratch on polypropylene is faint.
+# At 0.1 a 0-degree, 1 Hz shake of glass-2 scrapes about 27 dB under the rms of its impacts' ring, so it is heard
+# between impacts, over the servo in slow shakes; a 1.5 Hz shake slides harder (friction power x 2.5, +4 dB) but
+# the servo's noise grows faster (+9 dB a doubling of speed) and covers it.
+SCRAPE_GAIN = 0.1
+
+
+def scrape_force(log: PhysicsLog, contents: Contents, rng: np.random.Generator, *, start_step: int,
+                 n_samples: int, sample_rate: int) -> np.ndarray:
+    """Force (n_samples,) on the shell from grains sliding along it, from ``start_step`` of ``log`` on."""
+    on_shell = (log.contact_b < 0) & (log.contact_step >= start_step)
+    step = log.contact_step[on_shell] - start_step
+    slip = log.grain_speed[log.contact_step[on_shell], log.contact_a[on_shell]]
+    power = np.bincount(step, weights=contents.material.friction * log.contact_force[on_shell] * slip,
+                        minlength=log.steps - start_step)
+    t = np.arange(n_samples) / sample_rate
+    level = np.sqrt(np.interp(t, np.arange(len(power)) * log.dt, power))
+    return SCRAPE_GAIN * level * rng.standard_normal(n_samples)
