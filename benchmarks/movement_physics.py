@@ -3,7 +3,8 @@
 For every movement: the capsule's peak speed at the ear, the angle between its path and its long axis (0: the
 contents travel the capsule's length, 90: across its diameter). For every material (its three capsules, one
 hand-over each, one shake at each movement, as after a hand-over): shell impacts per shake and their median
-and 90th-percentile approach speed, and the share of impacts that are grain on grain.
+and 90th-percentile approach speed, the share of impacts that are grain on grain, and the mean friction power of
+the grains on the wall (mW), which grains that cannot roll (``MaterialModel.slides``) are heard by as a scrape.
 
     python benchmarks/movement_physics.py [--seed 0] [--json OUT]
 """
@@ -16,6 +17,7 @@ import json
 import numpy as np
 
 from nico_shake_env import CAPSULES, ShakeCommand
+from nico_shake_env.audio.friction import friction_power
 from nico_shake_env.capsules import MATERIALS
 from nico_shake_env.commands import DEFAULT_ANGLES_DEG, DEFAULT_FREQUENCIES_HZ
 from nico_shake_env.physics.impacts import extract_impacts
@@ -37,7 +39,8 @@ def path_figures(capsule_pos: np.ndarray, axis: np.ndarray, dt: float) -> tuple[
 
 def measure(seed: int = 0) -> dict:
     """{"movements": {name: {"peak_speed_m_s", "path_to_axis_deg"}}, "materials": {material: {movement:
-    {"shell_impacts", "median_speed_m_s", "p90_speed_m_s", "grain_on_grain"}}}}, averaged over capsules."""
+    {"shell_impacts", "median_speed_m_s", "p90_speed_m_s", "grain_on_grain", "friction_mw"}}}}, averaged over
+    capsules."""
     paths: dict[str, list] = {c.movement: [] for c in MOVEMENTS}
     per: dict[str, dict[str, list]] = {m: {c.movement: [] for c in MOVEMENTS} for m in MATERIALS}
     for capsule in CAPSULES:
@@ -53,10 +56,11 @@ def measure(seed: int = 0) -> dict:
             paths[command.movement].append(path_figures(log.capsule_pos[plan.preroll:], axis, dt))
             hits = extract_impacts(log, scene.contents.proxy_mass, start_step=plan.preroll)
             shell = hits.speed[hits.on_shell]
+            power = friction_power(log, capsule.model.friction, start_step=plan.preroll)
             per[capsule.material][command.movement].append(
                 (len(shell), *(np.percentile(shell, [50, 90]) if len(shell) else (np.nan, np.nan)),
-                 float((~hits.on_shell).mean()) if len(hits) else np.nan))
-    keys = ("shell_impacts", "median_speed_m_s", "p90_speed_m_s", "grain_on_grain")
+                 float((~hits.on_shell).mean()) if len(hits) else np.nan, 1e3 * float(power.mean())))
+    keys = ("shell_impacts", "median_speed_m_s", "p90_speed_m_s", "grain_on_grain", "friction_mw")
     return {
         "movements": {mv: dict(zip(("peak_speed_m_s", "path_to_axis_deg"), np.mean(v, axis=0).tolist(), strict=True))
                       for mv, v in paths.items()},
@@ -76,7 +80,8 @@ def main(argv: list[str] | None = None) -> dict:
     print("peak speed m/s  " + " ".join(f"{res['movements'][n]['peak_speed_m_s']:12.2f}" for n in names))
     print("path to axis deg" + " ".join(f"{res['movements'][n]['path_to_axis_deg']:12.0f}" for n in names))
     for key, label in (("shell_impacts", "shell impacts per shake"), ("median_speed_m_s", "median impact speed m/s"),
-                       ("grain_on_grain", "share of impacts grain on grain")):
+                       ("grain_on_grain", "share of impacts grain on grain"),
+                       ("friction_mw", "friction power on the wall, mW")):
         print(f"\n{label}")
         for m, row in res["materials"].items():
             print(f"{m:16s}" + " ".join(f"{row[n][key]:12.2f}" for n in names))

@@ -8,12 +8,13 @@ import numpy as np
 import pytest
 
 from nico_shake_env import ShakeCommand, get_capsule
-from nico_shake_env.audio.modal import GrainVoice, grain_impacts, render_modes, ring_shell
+from nico_shake_env.audio.friction import SCRAPE_GAIN, scrape_force
+from nico_shake_env.audio.modal import GrainVoice, contact_time, grain_impacts, render_modes, ring_shell
 from nico_shake_env.backends import SimBackend
-from nico_shake_env.capsules import CAPSULE_SHELL
-from nico_shake_env.physics.impacts import extract_impacts
-from nico_shake_env.physics.scene import build_scene
-from nico_shake_env.physics.shaker import Shaker, interior_distance
+from nico_shake_env.capsules import CAPSULE_SHELL, MATERIAL_MODELS
+from nico_shake_env.physics.impacts import Impacts, extract_impacts
+from nico_shake_env.physics.scene import build_scene, plan_contents
+from nico_shake_env.physics.shaker import PhysicsLog, Shaker, interior_distance
 from nico_shake_env.physics.trajectory import ServoPlan, plan_shakes
 
 
@@ -86,6 +87,50 @@ def test_still_arm_makes_no_impacts():
     audio = render_modes(single, GrainVoice.draw(scene.contents, rng), scene.shell, shell_t60_scale=1.0,
                          n_samples=48000, sample_rate=48000, click_gain=1.0)
     assert not audio.any()  # what is left in a recording of a still arm is the background alone
+
+
+def _sliding_log(speed: float, force: float, steps: int = 1000, dt: float = 0.003) -> PhysicsLog:
+    """One proxy resting on the wall with normal ``force`` (N) for ``steps`` steps, moving at ``speed`` along it."""
+    z = np.zeros(steps)
+    every = np.arange(steps)
+    return PhysicsLog(dt, z, z, z, np.zeros((steps, 3)), np.full((steps, 1), speed), every, 0 * every, every * 0 - 1,
+                      np.full(steps, force))
+
+
+def test_a_grain_that_cannot_roll_scrapes_as_loud_as_its_friction_power():
+    """Shards, coins and nuts slide on the wall and scrape; round grains roll and granular fills hiss instead. The
+    scrape's rms is ``SCRAPE_GAIN sqrt(mu N v)``: twice the speed or the load is 3 dB louder, a still grain silent."""
+    assert {m for m, model in MATERIAL_MODELS.items() if model.slides} == {"coins", "glass", "nuts"}
+    contents = plan_contents(get_capsule("glass-2"))
+
+    def rms(speed, force):
+        out = scrape_force(_sliding_log(speed, force), contents, np.random.default_rng(0), start_step=0,
+                           n_samples=96000, sample_rate=48000)
+        return float(np.sqrt(np.mean(out**2)))
+
+    mu = MATERIAL_MODELS["glass"].friction
+    assert rms(0.2, 0.01) == pytest.approx(SCRAPE_GAIN * np.sqrt(mu * 0.01 * 0.2), rel=0.02)
+    assert rms(0.4, 0.01) == pytest.approx(np.sqrt(2) * rms(0.2, 0.01), rel=0.02)
+    assert rms(0.2, 0.02) == pytest.approx(np.sqrt(2) * rms(0.2, 0.01), rel=0.02)
+    assert rms(0.0, 0.01) == 0.0
+
+
+def test_a_shard_meets_the_wall_with_a_corner_an_edge_or_a_face():
+    """A shard's contact radius is drawn per impact between its bounds, so its clicks last from a face's (as short
+    as a pebble's) to a corner's (1.97x longer): every width lies between the two Hertz times, and both ends occur."""
+    contents = plan_contents(get_capsule("glass-2"))
+    n = 400
+    impacts = Impacts(np.linspace(0, 0.9, n), np.zeros(n, int), np.full(n, -1), np.full(n, 0.3))
+    single = grain_impacts(impacts, contents, CAPSULE_SHELL, np.random.default_rng(0))
+    m = MATERIAL_MODELS["glass"]
+    e_wall = 1 / ((1 - m.poisson**2) / m.youngs_modulus + (1 - CAPSULE_SHELL.poisson**2) / CAPSULE_SHELL.youngs_modulus)
+    grain_mass = contents.proxy_mass / contents.grains_per_proxy
+    wall = single.on_shell
+    speed = single.impulse[wall] / ((1 + m.restitution) * grain_mass)
+    corner, face = (contact_time(grain_mass, radius, e_wall, speed) for radius in m.contact_radius)
+    longer = single.width_s[wall] / face
+    assert np.all(longer >= 1 - 1e-9) and np.all(single.width_s[wall] <= corner * (1 + 1e-9))
+    assert longer.min() < 1.05 and longer.max() > 0.95 * (m.contact_radius[1] / m.contact_radius[0]) ** 0.2
 
 
 def _ring_ms(audio: np.ndarray) -> float:

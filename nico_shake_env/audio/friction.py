@@ -15,7 +15,7 @@ import numpy as np
 from ..physics.scene import Contents
 from ..physics.shaker import PhysicsLog
 
-__all__ = ["SCRAPE_GAIN", "scrape_force"]
+__all__ = ["SCRAPE_GAIN", "friction_power", "scrape_force"]
 
 # Scratch force (N rms) per square root of friction power (W), tuned: an edge's scratch on polypropylene is faint.
 # At 0.1 a 0-degree, 1 Hz shake of glass-2 scrapes about 27 dB under the rms of its impacts' ring, so it is heard
@@ -24,14 +24,19 @@ __all__ = ["SCRAPE_GAIN", "scrape_force"]
 SCRAPE_GAIN = 0.1
 
 
+def friction_power(log: PhysicsLog, friction: float, *, start_step: int = 0) -> np.ndarray:
+    """Power (W) of the grains' friction on the shell at each step from ``start_step`` on, (steps - start_step,):
+    ``friction`` x normal force x speed along the wall, summed over the proxies touching it."""
+    on_shell = (log.contact_b < 0) & (log.contact_step >= start_step)
+    slip = log.grain_speed[log.contact_step[on_shell], log.contact_a[on_shell]]
+    return np.bincount(log.contact_step[on_shell] - start_step, weights=friction * log.contact_force[on_shell] * slip,
+                       minlength=log.steps - start_step)
+
+
 def scrape_force(log: PhysicsLog, contents: Contents, rng: np.random.Generator, *, start_step: int,
                  n_samples: int, sample_rate: int) -> np.ndarray:
     """Force (n_samples,) on the shell from grains sliding along it, from ``start_step`` of ``log`` on."""
-    on_shell = (log.contact_b < 0) & (log.contact_step >= start_step)
-    step = log.contact_step[on_shell] - start_step
-    slip = log.grain_speed[log.contact_step[on_shell], log.contact_a[on_shell]]
-    power = np.bincount(step, weights=contents.material.friction * log.contact_force[on_shell] * slip,
-                        minlength=log.steps - start_step)
+    power = friction_power(log, contents.material.friction, start_step=start_step)
     t = np.arange(n_samples) / sample_rate
     level = np.sqrt(np.interp(t, np.arange(len(power)) * log.dt, power))
     return SCRAPE_GAIN * level * rng.standard_normal(n_samples)
