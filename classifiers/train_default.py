@@ -4,8 +4,9 @@
 angles and frequencies, 72 per hand-over: 8 of each movement)::
 
     .venv/bin/python -m nico_shake_env.record --out data/sensing-train --protocol grid --shakes 72 \
-        --handovers 4 --seed 1 --workers 2
-    .venv/bin/python -m classifiers.train_default --data data/sensing-train --out runs/sensing/default.pt
+        --handovers 8 --seed 1 --workers 2
+    .venv/bin/python -m classifiers.train_default --data data/sensing-train --out runs/sensing/default.pt \
+        --threads 2 --max-epochs 3
 
 Any other dataset (an imported one) trains a core on its own label set, which the checkpoint records; the
 env needs the ten materials. ``--init PT`` starts from a core trained on the simulator: its encoder and

@@ -163,13 +163,16 @@ def test_a_heavier_fill_damps_the_shells_ring():
 
 
 def test_wrist_angle_changes_the_sound(quiet):
+    """Gravel travels the capsule's length as one slug at 0 degrees and strikes its side wall across the axis at 90
+    (benchmarks/movement_physics.py): their spectral centroids differ by 6 spreads of one shake's on simulator 5.
+    Coins, this test's capsule until simulator 4, scrape at both angles since and differ by one spread."""
     import librosa
 
     def centroid(audio):
         return float(librosa.feature.spectral_centroid(y=audio[:, 0], sr=48000).mean())
 
-    at0 = [_mean_over_handovers(quiet, "coins-2", ShakeCommand(0, 1.0, 1), centroid, n=1) for _ in range(5)]
-    at90 = [_mean_over_handovers(quiet, "coins-2", ShakeCommand(90, 1.0, 1), centroid, n=1) for _ in range(5)]
+    at0 = [_mean_over_handovers(quiet, "gravel-2", ShakeCommand(0, 1.0, 1), centroid, n=1) for _ in range(5)]
+    at90 = [_mean_over_handovers(quiet, "gravel-2", ShakeCommand(90, 1.0, 1), centroid, n=1) for _ in range(5)]
     spread = max(np.std(at0), np.std(at90))
     assert abs(np.mean(at0) - np.mean(at90)) > spread
 
