@@ -17,10 +17,11 @@ from ..physics.shaker import PhysicsLog
 
 __all__ = ["SCRAPE_GAIN", "friction_power", "scrape_force"]
 
-# Scratch force (N rms) per square root of friction power (W), tuned: an edge's scratch on polypropylene is faint.
-# At 0.1 a 0-degree, 1 Hz shake of glass-2 scrapes about 27 dB under the rms of its impacts' ring, so it is heard
-# between impacts, over the servo in slow shakes; a 1.5 Hz shake slides harder (friction power x 2.5, +4 dB) but
-# the servo's noise grows faster (+9 dB a doubling of speed) and covers it.
+# Scratch force (N rms) per square root of friction power (W), tuned, as how loud an edge scratches polypropylene is
+# not known. On a log-mel probe of glass against gravel (5 hand-overs of their own, no dataset reported on), 0.2 and
+# 0.5 let the scratch tell them apart at every movement (0.91-1.00), 0 at none (0.67-0.83). At 0.1 it is 27 dB under
+# the rms of glass-2's impact ring at 0 deg / 1 Hz: heard between impacts and over the servo in slow shakes (0.97-0.98
+# at 0.75 Hz), covered in fast ones (0.84-0.88 at 1.5 Hz), where friction power grows 3-4x and the servo's 8x.
 SCRAPE_GAIN = 0.1
 
 
