@@ -9,7 +9,14 @@ import pytest
 
 from nico_shake_env import ShakeCommand, get_capsule
 from nico_shake_env.audio.friction import SCRAPE_GAIN, scrape_force
-from nico_shake_env.audio.modal import GrainVoice, contact_time, grain_impacts, render_modes, ring_shell
+from nico_shake_env.audio.modal import (
+    GrainVoice,
+    contact_time,
+    effective_modulus,
+    grain_impacts,
+    render_modes,
+    ring_shell,
+)
 from nico_shake_env.backends import SimBackend
 from nico_shake_env.capsules import CAPSULE_SHELL, MATERIAL_MODELS
 from nico_shake_env.physics.impacts import Impacts, extract_impacts
@@ -93,8 +100,8 @@ def _sliding_log(speed: float, force: float, steps: int = 1000, dt: float = 0.00
     """One proxy resting on the wall with normal ``force`` (N) for ``steps`` steps, moving at ``speed`` along it."""
     z = np.zeros(steps)
     every = np.arange(steps)
-    return PhysicsLog(dt, z, z, z, np.zeros((steps, 3)), np.full((steps, 1), speed), every, 0 * every, every * 0 - 1,
-                      np.full(steps, force))
+    return PhysicsLog(dt, z, z, z, np.zeros((steps, 3)), np.full((steps, 1), speed), every, np.zeros(steps, int),
+                      np.full(steps, -1), np.full(steps, force))
 
 
 def test_a_grain_that_cannot_roll_scrapes_as_loud_as_its_friction_power():
@@ -123,7 +130,7 @@ def test_a_shard_meets_the_wall_with_a_corner_an_edge_or_a_face():
     impacts = Impacts(np.linspace(0, 0.9, n), np.zeros(n, int), np.full(n, -1), np.full(n, 0.3))
     single = grain_impacts(impacts, contents, CAPSULE_SHELL, np.random.default_rng(0))
     m = MATERIAL_MODELS["glass"]
-    e_wall = 1 / ((1 - m.poisson**2) / m.youngs_modulus + (1 - CAPSULE_SHELL.poisson**2) / CAPSULE_SHELL.youngs_modulus)
+    e_wall = effective_modulus(m.youngs_modulus, m.poisson, CAPSULE_SHELL.youngs_modulus, CAPSULE_SHELL.poisson)
     grain_mass = contents.proxy_mass / contents.grains_per_proxy
     wall = single.on_shell
     speed = single.impulse[wall] / ((1 + m.restitution) * grain_mass)

@@ -19,7 +19,7 @@ from ..capsules import ShellModel
 from ..physics.impacts import Impacts
 from ..physics.scene import Contents
 
-__all__ = ["GrainVoice", "contact_time", "grain_impacts", "render_modes", "resonate", "ring_shell"]
+__all__ = ["GrainVoice", "contact_time", "effective_modulus", "grain_impacts", "render_modes", "resonate", "ring_shell"]
 
 PILE_TRANSFER = 0.3  # share of a grain-on-grain impact that reaches the shell through the pile (tuned)
 BOUNCES = 3  # a clump's grains rattle a few times each when it arrives (tuned)
@@ -34,7 +34,7 @@ def contact_time(m_eff: np.ndarray, r_eff: float, e_eff: float, speed: np.ndarra
     return 2.87 * (m_eff**2 / (r_eff * e_eff**2 * np.maximum(speed, 1e-3))) ** 0.2
 
 
-def _effective_modulus(e1: float, nu1: float, e2: float, nu2: float) -> float:
+def effective_modulus(e1: float, nu1: float, e2: float, nu2: float) -> float:
     return 1.0 / ((1 - nu1**2) / e1 + (1 - nu2**2) / e2)
 
 
@@ -87,8 +87,8 @@ def grain_impacts(
         r_grain = float(np.cbrt(3 * grain_mass / (4 * np.pi * m.density)))
     else:
         r_grain = np.exp(rng.uniform(*np.log(m.contact_radius), size=len(idx)))
-    e_wall = _effective_modulus(m.youngs_modulus, m.poisson, shell.youngs_modulus, shell.poisson)
-    e_grain = _effective_modulus(m.youngs_modulus, m.poisson, m.youngs_modulus, m.poisson)
+    e_wall = effective_modulus(m.youngs_modulus, m.poisson, shell.youngs_modulus, shell.poisson)
+    e_grain = effective_modulus(m.youngs_modulus, m.poisson, m.youngs_modulus, m.poisson)
     m_eff = np.where(on_shell, grain_mass, grain_mass / 2)
     width = np.where(
         on_shell,
