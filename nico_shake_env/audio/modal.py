@@ -35,6 +35,7 @@ def contact_time(m_eff: np.ndarray, r_eff: float, e_eff: float, speed: np.ndarra
 
 
 def effective_modulus(e1: float, nu1: float, e2: float, nu2: float) -> float:
+    """Hertz's effective modulus (Pa) of two bodies' Young's moduli ``e`` and Poisson ratios ``nu``."""
     return 1.0 / ((1 - nu1**2) / e1 + (1 - nu2**2) / e2)
 
 
