@@ -124,9 +124,12 @@ class ShellModel:
 
 # Polypropylene's loss factor, the one the shell's T60s imply (T60 = 2.2 / (eta f)).
 PP_LOSS = 0.05
-# Particle damping: the loss factor a fill as heavy as the shell adds to its ring (tuned on the paper protocol's
-# 3 tuning splits: 0.005 sets the weight error at 0.43x guess-the-mean there, 0.01 at 0.34x but glass at 0.67).
-FILL_LOSS = 0.005
+# Particle damping: the loss factor a fill as heavy as the shell adds to its ring (tuned). Simulator 4 set 0.005 on
+# the paper protocol's 3 tuning splits (0.01 gave 0.34x guess-the-mean but glass 0.67 there, on 24 glass clips).
+# Simulator 6 sets 0.01 by linear probes of a paper-protocol recording at seed 7 (not the one reported on): weight
+# from MFCC-27 statistics by ridge regression, 0.42x guess-the-mean at 0.005, 0.39x at 0.0075, 0.37x at 0.01; glass
+# against gravel by a discriminant, 0.99 at both 0.005 and 0.01.
+FILL_LOSS = 0.01
 CAPSULE_SHELL = ShellModel()
 
 
@@ -150,14 +153,18 @@ MATERIAL_MODELS: dict[str, MaterialModel] = {
     # not ring audibly. Simulator 2 still gave it tuned modes at 7.2, 11.5 and 16.5 kHz; simulator 3 has none, so a
     # shard is heard as what it is, the brief contact click of a hard few-millimetre fragment and the shell it rings
     # (a Hertz contact of 0.1 g on polypropylene lasts about 80 us: a click flat to about 10 kHz). A tumbling shard
-    # meets the wall with whatever part of it comes first: a corner or a fresh fracture edge (radius of curvature
-    # about 0.1 mm), or one of its two broad faces, slightly domed (a radius of a few mm, like a pebble's 2.2 mm).
-    # So its contact radius is drawn per impact from 0.1 to 3 mm (simulator 4 took every impact on a 0.1 mm edge,
-    # 1.9x longer than a pebble's: t_c ~ R^-1/5): a shard's clicks are as bright as a pebble's or duller, impact by
-    # impact. A shard cannot roll: where it slides along the wall, its edge scrapes (``audio.friction``).
+    # meets the wall with whatever part of it comes first, and that is an edge or a corner, never a face: a bottle
+    # shard's faces keep the bottle's curvature (radius ~35 mm), flatter than the capsule's concave wall (14.5 mm),
+    # so a face laid on the wall touches it along the face's rim. Glass is far harder than polypropylene, so shaking
+    # does not wear its fracture edges round: the wall meets a corner or a sharp edge, whose contact radius is
+    # drawn per impact from 0.05 to 0.2 mm (a corner is sharper than an edge). A shard's clicks are then 1.6-2.1x
+    # longer (t_c ~ R^-1/5), so duller, than a pebble's of its mass (radius 2.2 mm). Simulator 4 took every impact
+    # on 0.1 mm; simulator 5 drew it up to 3 mm, a domed face that cannot meet a concave wall, and glass was taken
+    # for gravel (0.77 against the paper's 0.91). A shard cannot roll: where it slides along the wall, its edge
+    # scrapes (``audio.friction``).
     "glass": MaterialModel(
         "glass", "box", (0.003, 0.0025, 0.00075), 2500.0 * 0.006 * 0.005 * 0.0015, 2500.0, 70e9, 0.22,
-        0.45, 0.4, mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=1.0, contact_radius=(0.0001, 0.003),
+        0.45, 0.4, mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=1.0, contact_radius=(0.00005, 0.0002),
     ),
     # Fine gravel, 4-6 mm (ISO 14688 fine gravel 2-6.3 mm), quartz 2.65 g/cm^3, E ~ 50 GPa. A 5 mm quartz grain's
     # lowest elastic mode (2.65 c_s / (2 pi a), c_s ~ 4 km/s) is near 0.7 MHz, far above hearing, like a glass

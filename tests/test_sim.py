@@ -122,9 +122,9 @@ def test_a_grain_that_cannot_roll_scrapes_as_loud_as_its_friction_power():
     assert rms(0.0, 0.01) == 0.0
 
 
-def test_a_shard_meets_the_wall_with_a_corner_an_edge_or_a_face():
-    """A shard's contact radius is drawn per impact between its bounds, so its clicks last from a face's (as short
-    as a pebble's) to a corner's (1.97x longer): every width lies between the two Hertz times, and both ends occur."""
+def test_a_shard_meets_the_wall_with_a_corner_or_an_edge():
+    """A shard's contact radius is drawn per impact between its bounds, so its clicks last from an edge's to a
+    corner's (1.32x longer): every width lies between the two Hertz times, and both ends occur."""
     contents = plan_contents(get_capsule("glass-2"))
     n = 400
     impacts = Impacts(np.linspace(0, 0.9, n), np.zeros(n, int), np.full(n, -1), np.full(n, 0.3))
@@ -134,8 +134,8 @@ def test_a_shard_meets_the_wall_with_a_corner_an_edge_or_a_face():
     grain_mass = contents.proxy_mass / contents.grains_per_proxy
     wall = single.on_shell
     speed = single.impulse[wall] / ((1 + m.restitution) * grain_mass)
-    corner, face = (contact_time(grain_mass, radius, e_wall, speed) for radius in m.contact_radius)
-    longer = single.width_s[wall] / face
+    corner, edge = (contact_time(grain_mass, radius, e_wall, speed) for radius in m.contact_radius)
+    longer = single.width_s[wall] / edge
     assert np.all(longer >= 1 - 1e-9) and np.all(single.width_s[wall] <= corner * (1 + 1e-9))
     assert longer.min() < 1.05 and longer.max() > 0.95 * (m.contact_radius[1] / m.contact_radius[0]) ** 0.2
 
