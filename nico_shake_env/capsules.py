@@ -65,7 +65,8 @@ class MaterialModel:
     granular: bool = False  # too many grains to simulate: a stochastic layer renders them
     grain_band: tuple[float, float] = (0.0, 0.0)  # granular layer: centre frequency (Hz) and Q
     # Radius of curvature (m) where a grain touches, which sets its Hertz contact time: (smallest, largest), drawn
-    # log-uniformly per impact (a tumbling grain meets the wall with any part of it); None: the sphere of its mass
+    # log-uniformly per impact (a tumbling shard meets the wall with whichever corner or edge comes first); None: the
+    # sphere of its mass
     contact_radius: tuple[float, float] | None = None
 
     @property
