@@ -127,9 +127,10 @@ class ShellModel:
 PP_LOSS = 0.05
 # Particle damping: the loss factor a fill as heavy as the shell adds to its ring (tuned). Simulator 4 set 0.005 on
 # the paper protocol's 3 tuning splits (0.01 gave 0.34x guess-the-mean but glass 0.67 there, on 24 glass clips).
-# Simulator 6 sets 0.01 by linear probes of a paper-protocol recording at seed 7 (not the one reported on): weight
-# from MFCC-27 statistics by ridge regression, 0.42x guess-the-mean at 0.005, 0.39x at 0.0075, 0.37x at 0.01; glass
-# against gravel by a discriminant, 0.99 at both 0.005 and 0.01.
+# Simulator 6 sets 0.01 by linear probes (benchmarks/paper_probes.py), screened on seed 0 and chosen on a
+# paper-protocol recording at seed 7, which no figure is reported on: weight from MFCC-27 statistics by ridge
+# regression, 0.42x guess-the-mean at 0.005, 0.39x at 0.0075, 0.37x at 0.01; glass against gravel by a
+# discriminant, 0.99 at both 0.005 and 0.01.
 FILL_LOSS = 0.01
 CAPSULE_SHELL = ShellModel()
 
