@@ -139,6 +139,34 @@ def _sphere_mass(diameter: float, density: float) -> float:
     return density * math.pi * diameter**3 / 6
 
 
+# Leissa, Vibration of Plates (NASA SP-160, 1969), the completely free square plate at nu = 0.3: its eight lowest
+# modes as omega a^2 sqrt(rho h / D), with a the side and D = E h^3 / 12 (1 - nu^2) the bending stiffness.
+FREE_PLATE_MODES = (13.47, 19.60, 24.27, 34.80, 34.80, 61.09, 61.09, 63.69)
+
+
+def _flakes(sides: tuple[float, float], thickness: float, density: float, youngs_modulus: float, poisson: float,
+            *, top_hz: float) -> tuple[float, tuple[float, float]]:
+    """Square flakes whose side is log-uniform in ``sides`` (m): their mean mass (kg) and the grain band (centre
+    Hz, Q) of their free-plate modes below ``top_hz``, centred on the geometric mean of the modes' frequencies and
+    as wide as their spread (one standard deviation of log frequency either side)."""
+    lo, hi = sides
+    grid = [lo * (hi / lo) ** (i / 64) for i in range(65)]
+    wave = thickness * math.sqrt(youngs_modulus / (12 * density * (1 - poisson**2)))  # sqrt(D / rho h), m^2/s
+    freqs = [mode * wave / (2 * math.pi * a * a) for a in grid for mode in FREE_PLATE_MODES]
+    logs = [math.log(f) for f in freqs if f < top_hz]
+    mean = sum(logs) / len(logs)
+    sd = math.sqrt(sum((x - mean) ** 2 for x in logs) / len(logs))
+    mass = density * thickness * sum(a * a for a in grid) / len(grid)
+    return mass, (round(math.exp(mean), -1), round(1 / (math.exp(sd) - math.exp(-sd)), 2))
+
+
+# Rubbed dried oregano: leaf flakes 3-6 mm across (chosen, see "herbs"), 0.1 mm thick at 400 kg/m^3: a leaf mass
+# per area of 40 g/m^2, at the thin end of the 12-560 g/m^2 measured on leaves (Niinemets 1999); E ~ 0.1 GPa.
+# A flake's Hertz contact with the wall lasts about 40 us (0.8 mg at 0.3 m/s), which excites its modes up to
+# about 1 / (2 t_c) = 12 kHz.
+_HERB_FLAKE_MASS, _HERB_FLAKE_BAND = _flakes((0.003, 0.006), 0.0001, 400.0, 0.1e9, 0.3, top_hz=12000.0)
+
+
 MATERIAL_MODELS: dict[str, MaterialModel] = {
     # 1-cent euro coins: 2.30 g, 16.25 mm, 1.67 mm thick, copper-plated steel (European Central Bank).
     # Kirchhoff plate theory puts the (2,0) mode of such a disc near 32 kHz, out of hearing; the audible ring
@@ -178,13 +206,19 @@ MATERIAL_MODELS: dict[str, MaterialModel] = {
         "gravel", "sphere", (0.0025,), _sphere_mass(0.005, 2650.0), 2650.0, 50e9, 0.25, 0.4, 0.6,
         mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=1.0,
     ),
-    # Dried herbs (oregano): flakes of ~1.5 mg, bulk density ~0.15 g/cm^3, soft (E ~ 0.1 GPa): many and quiet.
-    # A dried leaf flake has no ringing mode of its own: it is a thin brittle membrane whose collisions crackle,
-    # broadband from 2 to 8 kHz as crumpled dry leaves do, not a dull 1.8 kHz resonance (that band made herbs
-    # the easiest material, 1.00 against the paper's 0.88). Rendered by the granular layer.
+    # Dried herbs (rubbed oregano): leaf flakes, bulk density ~0.15 g/cm^3, soft (E ~ 0.1 GPa): many and quiet.
+    # A flake is a thin free plate: its collisions ring its bending modes, which spread over the flakes' sizes
+    # (f ~ h / a^2) into a band, 4.1 kHz at Q 0.78 for flakes 3-6 mm across (0.78 mg), computed by ``_flakes``.
+    # Simulator 6 had whole-leaf flakes of 1.5 mg ringing a band set by ear to crumpled dry leaves (3.8 kHz, Q 0.6),
+    # and herbs were told from sugar and sand too easily (0.97, the fifth-hardest; the paper's 0.88 puts them among
+    # the four hardest). The flakes' size range is chosen, as FILL_LOSS was, by linear probes
+    # (benchmarks/paper_probes.py) on paper-protocol recordings of herbs, sand and sugar at seed 7, and checked at
+    # seed 8, neither of which any figure is reported on. Herbs against sugar, seed 7 / seed 8: 1.5 mg leaves
+    # 0.98 / 0.96; flakes 2-4 mm (6.4 kHz, Q 1.09) 1.00 at seed 7; 2.5-5 mm (5.2 kHz, Q 0.89) 0.92 / 0.97; 3-6 mm
+    # 0.86 / 0.88, the only range that moved on both. Rendered by the granular layer.
     "herbs": MaterialModel(
-        "herbs", "sphere", (0.0003,), 1.5e-6, 400.0, 0.1e9, 0.3, 0.15, 0.8,
-        mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=0.0, granular=True, grain_band=(3800.0, 0.6),
+        "herbs", "sphere", (0.0003,), _HERB_FLAKE_MASS, 400.0, 0.1e9, 0.3, 0.15, 0.8,
+        mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=0.0, granular=True, grain_band=_HERB_FLAKE_BAND,
     ),
     # The paper does not say which nuts; 30.1 g of edible nuts would fill ~50 cm^3, twice the capsule's
     # 22 cm^3, so these are steel M4 hex nuts (ISO 4032: 7 mm across flats, 3.2 mm high, ~0.8 g).

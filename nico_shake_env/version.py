@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 # Bump when the simulator's physics or synthesis changes what it outputs.
-SIM_VERSION = "6"
+SIM_VERSION = "7"
 
 
 def check_same_simulator(trained: str | None, heard: str | None, *, what: str) -> None:

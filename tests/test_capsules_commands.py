@@ -1,9 +1,10 @@
 """The capsules of the paper and the shake commands: contents, ids and bad input."""
 
+import numpy as np
 import pytest
 
 from nico_shake_env import CAPSULES, MATERIALS, ShakeCommand, get_capsule
-from nico_shake_env.capsules import MATERIAL_MODELS
+from nico_shake_env.capsules import FREE_PLATE_MODES, MATERIAL_MODELS, _flakes
 
 
 def test_thirty_capsules_with_table_ii_weights():
@@ -24,6 +25,23 @@ def test_material_models_are_physical(material):
     # Grain counts follow from the grain mass: a 1-cent coin is 2.3 g, 27 of them make coins-3.
     assert get_capsule(f"{material}-3").model.grain_count(get_capsule(f"{material}-3").weight_g) >= 1
     assert get_capsule("coins-3").model.grain_count(61.8) == 27
+
+
+def test_herb_flakes_ring_as_free_plates():
+    """A flake's modes follow a free plate's, f = lambda^2 / (2 pi a^2) h sqrt(E / 12 rho (1 - nu^2)): flakes half
+    the size ring 4x higher, twice as thick 2x; a flake of one size rings at the geometric mean of Leissa's eight
+    modes; a flake weighs rho h a^2."""
+    def flakes(sides, thickness=1e-4):
+        return _flakes(sides, thickness, 400.0, 0.1e9, 0.3, top_hz=1e9)
+
+    mass, (centre, _) = flakes((0.004, 0.004))
+    wave = 1e-4 * np.sqrt(0.1e9 / (12 * 400 * 0.91))
+    assert centre == pytest.approx(np.exp(np.mean(np.log(FREE_PLATE_MODES))) / (2 * np.pi * 0.004**2) * wave, abs=5)
+    assert mass == pytest.approx(400 * 1e-4 * 0.004**2)
+    base = flakes((0.003, 0.006))[1][0]
+    assert flakes((0.0015, 0.003))[1][0] == pytest.approx(4 * base, rel=0.01)
+    assert flakes((0.003, 0.006), 2e-4)[1][0] == pytest.approx(2 * base, rel=0.01)
+    assert MATERIAL_MODELS["herbs"].grain_band[0] < base  # the shipped band leaves out modes above 12 kHz
 
 
 def test_unknown_capsule_lists_valid_ids():
