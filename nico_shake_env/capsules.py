@@ -8,7 +8,7 @@ Numbers marked "tuned" are set so that the synthesis sounds plausible and are no
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 __all__ = [
     "CAPSULES",
@@ -160,11 +160,10 @@ def _flakes(sides: tuple[float, float], thickness: float, density: float, youngs
     return mass, (round(math.exp(mean), -1), round(1 / (math.exp(sd) - math.exp(-sd)), 2))
 
 
-# Rubbed dried oregano: leaf flakes 3-6 mm across (chosen, see "herbs"), 0.1 mm thick at 400 kg/m^3: a leaf mass
-# per area of 40 g/m^2, at the thin end of the 12-560 g/m^2 measured on leaves (Niinemets 1999); E ~ 0.1 GPa.
-# A flake's Hertz contact with the wall lasts about 40 us (0.8 mg at 0.3 m/s), which excites its modes up to
-# about 1 / (2 t_c) = 12 kHz.
-_HERB_FLAKE_MASS, _HERB_FLAKE_BAND = _flakes((0.003, 0.006), 0.0001, 400.0, 0.1e9, 0.3, top_hz=12000.0)
+def _of_flakes(model: MaterialModel, sides: tuple[float, float], thickness: float, *, top_hz: float) -> MaterialModel:
+    """``model`` with the grain mass and grain band of flakes of its material (:func:`_flakes`)."""
+    mass, band = _flakes(sides, thickness, model.density, model.youngs_modulus, model.poisson, top_hz=top_hz)
+    return replace(model, grain_mass=mass, grain_band=band)
 
 
 MATERIAL_MODELS: dict[str, MaterialModel] = {
@@ -216,9 +215,15 @@ MATERIAL_MODELS: dict[str, MaterialModel] = {
     # seed 8, neither of which any figure is reported on. Herbs against sugar, seed 7 / seed 8: 1.5 mg leaves
     # 0.98 / 0.96; flakes 2-4 mm (6.4 kHz, Q 1.09) 1.00 at seed 7; 2.5-5 mm (5.2 kHz, Q 0.89) 0.92 / 0.97; 3-6 mm
     # 0.86 / 0.88, the only range that moved on both. Rendered by the granular layer.
-    "herbs": MaterialModel(
-        "herbs", "sphere", (0.0003,), _HERB_FLAKE_MASS, 400.0, 0.1e9, 0.3, 0.15, 0.8,
-        mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=0.0, granular=True, grain_band=_HERB_FLAKE_BAND,
+    # The flakes: 3-6 mm across, 0.1 mm thick at 400 kg/m^3, a leaf mass per area of 40 g/m^2, at the thin end of the
+    # 12-560 g/m^2 measured on leaves (Niinemets 1999). A flake's Hertz contact with the wall lasts about 40 us
+    # (0.8 mg at 0.3 m/s), which excites its modes up to about 1 / (2 t_c) = 12 kHz.
+    "herbs": _of_flakes(
+        MaterialModel(
+            "herbs", "sphere", (0.0003,), 0.0, 400.0, 0.1e9, 0.3, 0.15, 0.8,  # grain mass 0.0: set by its flakes
+            mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=0.0, granular=True,
+        ),
+        (0.003, 0.006), 0.0001, top_hz=12000.0,
     ),
     # The paper does not say which nuts; 30.1 g of edible nuts would fill ~50 cm^3, twice the capsule's
     # 22 cm^3, so these are steel M4 hex nuts (ISO 4032: 7 mm across flats, 3.2 mm high, ~0.8 g).
