@@ -132,16 +132,18 @@ def _complete(path: Path, planned: PlannedDataset) -> bool:
 
 
 def _stale(path: Path, planned: PlannedDataset) -> str | None:
-    """How the dataset at ``path`` differs from ``planned`` (simulator version, shakes, seed, hand-overs, the order of
+    """How the dataset at ``path`` differs from ``planned`` (format and simulator version, shakes, seed, hand-overs, the order of
     a hand-over's shakes), or None."""
     from nico_shake_env import CAPSULES, SIM_VERSION
-    from nico_shake_env.dataset import recorded_sim_version
+    from nico_shake_env.dataset import FORMAT_VERSION, recorded_sim_version
     from nico_shake_env.record import plan_episodes
 
     meta = path / "dataset.json"
     if not meta.is_file():
         return None
     info = json.loads(meta.read_text())
+    if info.get("format_version") != FORMAT_VERSION:  # its embeddings, too, predate their sidecars
+        return f"in dataset format version {info.get('format_version')}, not {FORMAT_VERSION}"
     if (recorded := recorded_sim_version(info)) != SIM_VERSION:
         return f"by simulator version {recorded}, not {SIM_VERSION}"
     if (info.get("shakes"), info.get("seed"), info.get("handovers")) != (GRID_SHAKES, planned.seed, planned.handovers):

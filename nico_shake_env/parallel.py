@@ -11,6 +11,8 @@ shared folder is needed.
 from __future__ import annotations
 
 import os
+import threading
+import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 
@@ -47,8 +49,22 @@ def ordered_map(fn: Callable, jobs: Iterable, *, workers: int = 1, executor: str
     elif workers <= 1:
         yield from map(fn, jobs)
     else:
-        with ProcessPoolExecutor(workers, initializer=one_blas_thread) as pool:
+        with ProcessPoolExecutor(workers, initializer=_start_worker, initargs=(os.getpid(),)) as pool:
             yield from pool.map(fn, jobs)
+
+
+def _start_worker(parent: int) -> None:
+    """A local worker's initialiser: BLAS on one thread, and an end when its parent ends. A pool's worker waits on
+    its queue forever once the parent is killed (kill -9 leaves no one to tell it), so a daemon thread watches the
+    parent and ends the worker within a second of it."""
+    one_blas_thread()
+    threading.Thread(target=_exit_with, args=(parent,), daemon=True, name="parent-watch").start()
+
+
+def _exit_with(parent: int, period_s: float = 0.5) -> None:
+    while os.getppid() == parent:
+        time.sleep(period_s)
+    os._exit(1)
 
 
 def one_blas_thread() -> None:

@@ -28,12 +28,13 @@ from tqdm import tqdm
 
 from .backends import make_backend
 from .capsules import CAPSULES, MATERIALS, get_capsule
+from .cli import refuses_bad_input
 from .commands import DEFAULT_ANGLES_DEG, DEFAULT_FREQUENCIES_HZ, ShakeCommand
 from .dataset import DatasetWriter
 from .parallel import EXECUTORS, ordered_map
 from .recording import loudest_window
 
-__all__ = ["PAPER_CLIP_S", "Episode", "main", "plan_episodes", "record"]
+__all__ = ["PAPER_CLIP_S", "Episode", "main", "plan_episodes", "record", "record_command"]
 
 PAPER_CLIP_S = 0.625  # the paper: each signal trimmed to 625 ms
 BACKENDS = ("sim", "nico")  # the backends that make new audio (replay only plays what is recorded)
@@ -139,7 +140,9 @@ def record(
         "handover_order": episodes[0].order if episodes else [],
         "materials": list(MATERIALS),
         "physics": "every clip has its own physics (no event list is re-rendered)",
-    })
+        "record_command": record_command(backend=backend, protocol=protocol, capsules=capsule_ids, shakes=shakes,
+                                         handovers=handovers, seed=seed),
+    }, is_planned={e.clip_id(i) for e in episodes for i in range(len(e.commands))}.__contains__)
     todo = [e for e in episodes if any(e.clip_id(i) not in writer.done for i in range(len(e.commands)))]
     jobs = [(backend, options, e, seed, clip_s) for e in todo]
     bar = tqdm(total=sum(len(e.commands) for e in todo), desc="recording", unit="clip", disable=not progress)
@@ -163,6 +166,18 @@ def record(
     return Path(out)
 
 
+def record_command(*, backend: str, protocol: str, capsules: Sequence[str], shakes: int | None, handovers: int,
+                   seed: int) -> str:
+    """The command line that records these clips again (``dataset.json``'s ``record_command``; the robot's cannot
+    be made again, only recorded anew)."""
+    every = [c.id for c in CAPSULES]
+    parts = ["python -m nico_shake_env.record", f"--backend {backend}", f"--protocol {protocol}",
+             *([] if list(capsules) == every else [f"--capsules {','.join(capsules)}"]),
+             *([] if shakes is None else [f"--shakes {shakes}"]), f"--handovers {handovers}", f"--seed {seed}",
+             "--out DIR"]
+    return " ".join(parts)
+
+
 def _movement_counts(commands: Sequence[ShakeCommand]) -> dict[str, int]:
     """What one hand-over holds: clips per movement, keyed ``"<angle>deg-<frequency>Hz"``."""
     counts: dict[str, int] = {}
@@ -171,6 +186,7 @@ def _movement_counts(commands: Sequence[ShakeCommand]) -> dict[str, int]:
     return counts
 
 
+@refuses_bad_input
 def main(argv: list[str] | None = None) -> Path:
     parser = argparse.ArgumentParser(description="Record a dataset of shakes from a backend.")
     parser.add_argument("--out", type=Path, required=True)

@@ -13,7 +13,7 @@ import soundfile as sf
 import nico_shake_env
 from nico_shake_env import ShakeCommand
 from nico_shake_env.backends import ReplayBackend
-from nico_shake_env.dataset import DatasetError, DatasetWriter, open_dataset
+from nico_shake_env.dataset import FORMAT_VERSION, DatasetError, DatasetWriter, open_dataset
 from nico_shake_env.dataset.importer import import_folder
 from nico_shake_env.record import main as record_main
 from nico_shake_env.record import record
@@ -44,7 +44,7 @@ def _rewrite(root, rows):
 
 def test_recorded_dataset_reads_back(small):
     ds = open_dataset(small)
-    assert len(ds) == 16 and ds.info["protocol"] == "paper" and ds.info["format_version"] == 1
+    assert len(ds) == 16 and ds.info["protocol"] == "paper" and ds.info["format_version"] == FORMAT_VERSION
     ds.verify()
     row = ds.rows[0]
     assert (row.capsule_id, row.material, row.weight_g, row.handover, row.angle_deg) == ("rice-1", "rice", 4.5, 0, 0.0)

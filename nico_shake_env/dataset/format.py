@@ -1,26 +1,33 @@
-"""The dataset format: a folder with ``dataset.json``, ``manifest.csv`` and ``audio/``.
+"""The dataset format: a folder with ``dataset.json``, ``manifest.csv``, ``audio/`` and ``embeddings/``.
 
 One row of ``manifest.csv`` per clip, the columns of :data:`MANIFEST_COLUMNS`. ``dataset.json`` says what holds
 for the whole set (format version, backend and its settings, seed, protocol, the label list in
-``materials``, and ``target``: the name and unit of the number the ``weight_g`` column holds). See
-``recordings/README.md``.
+``materials``, ``target``: the name and unit of the number the ``weight_g`` column holds, and ``audio``:
+``"present"``, or ``"absent"`` for a set that ships shake embeddings only, with the ``record_command`` that makes
+its audio). See ``recordings/README.md``.
 """
 
 from __future__ import annotations
 
 import hashlib
+import json
 import math
+import re
 from dataclasses import dataclass, fields
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 
-__all__ = ["FORMAT_VERSION", "GRAMS", "MANIFEST_COLUMNS", "ClipRow", "DatasetError", "Target", "recorded_sim_version",
-           "sha256_of"]
+__all__ = ["FORMAT_VERSION", "GRAMS", "MANIFEST_COLUMNS", "READABLE_VERSIONS", "ClipRow", "DatasetError", "Target",
+           "audio_present", "check_clip_id", "inside", "read_info", "recorded_sim_version", "sha256_of"]
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+READABLE_VERSIONS = (1, 2)  # version 1 lacks the columns after start_sample and dataset.json's "audio"
 MANIFEST_COLUMNS: tuple[str, ...] = (
     "clip_id", "capsule_id", "material", "weight_g", "handover", "shake_index", "angle_deg", "frequency_hz",
     "backend", "sample_rate", "channels", "n_samples", "file", "sha256", "group", "source", "start_sample",
+    "source_sha256", "noise_gain", "room_level_dbfs",
 )
+_OPTIONAL_TEXT = ("source", "source_sha256")
+_SHA256 = re.compile(r"[0-9a-f]{64}")
 
 
 class DatasetError(ValueError):
@@ -61,6 +68,41 @@ class Target:
 GRAMS = Target()
 
 
+def read_info(path: Path) -> dict:
+    """A ``dataset.json``: a JSON object in UTF-8; an error names the file."""
+    try:
+        info = json.loads(path.read_bytes().decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise DatasetError(f"{path}: not JSON in UTF-8 ({exc})") from None
+    if not isinstance(info, dict):
+        raise DatasetError(f"{path}: not a JSON object but {type(info).__name__}")
+    return info
+
+
+def audio_present(info: dict) -> bool:
+    """Whether a ``dataset.json`` says its clips' audio is in ``audio/`` (``"audio": "absent"``: embeddings only)."""
+    return info.get("audio", "present") == "present"
+
+
+def check_clip_id(clip_id: str, *, where: str) -> None:
+    """Refuse a clip id that could not be a file name of ``audio/`` (a separator, a leading dot, a control char)."""
+    if not clip_id or clip_id.startswith(".") or any(c in clip_id for c in "/\\") or not clip_id.isprintable():
+        raise DatasetError(f"{where}: field 'clip_id' {clip_id!r} cannot name a file: no '/', '\\', leading '.' "
+                           "or control characters")
+
+
+def inside(root: Path, file: str, *, where: str) -> Path:
+    """The path of a manifest row's ``file`` under ``root`` (resolved), refused unless ``file`` is a relative POSIX
+    path without ``..`` whose resolved path (symlinks followed) lies under ``root``'s; the message does not depend
+    on whether the path exists, so a manifest cannot probe the disk."""
+    posix = PurePosixPath(file)
+    resolved = (root / posix).resolve()
+    if ("\\" in file or posix.is_absolute() or ".." in posix.parts or not posix.parts
+            or not resolved.is_relative_to(root) or resolved == root):
+        raise DatasetError(f"{where}: field 'file' {file!r} is not a relative path inside the dataset folder")
+    return resolved
+
+
 def recorded_sim_version(info: dict) -> str | None:
     """The simulator version a ``dataset.json`` says its clips were recorded with; None for robot or imported
     audio."""
@@ -78,7 +120,9 @@ class ClipRow:
     otherwise.
 
     ``group`` names the clips that must stay on one side of a train/test split (a hand-over, or one imported
-    recording); ``source`` and ``start_sample`` say where an imported clip was cut from.
+    recording); ``source``, ``start_sample`` and ``source_sha256`` say where an imported clip was cut from.
+    ``noise_gain`` (the external noise mixed in, 0-1) and ``room_level_dbfs`` (the level of the room heard before
+    the first shake) are the hand-over's conditions, NaN where there are none.
     """
 
     clip_id: str
@@ -98,6 +142,9 @@ class ClipRow:
     group: str
     source: str = ""
     start_sample: int = 0
+    source_sha256: str = ""
+    noise_gain: float = math.nan
+    room_level_dbfs: float = math.nan
 
     def to_csv(self) -> dict[str, str]:
         out = {}
@@ -121,6 +168,32 @@ class ClipRow:
                     values[f.name] = text
             except ValueError:
                 raise DatasetError(f"{where}: field {f.name!r} is not a valid {f.type}: {text!r}") from None
-            if f.type == "str" and f.name not in ("source",) and not text:
+            if f.type == "str" and f.name not in _OPTIONAL_TEXT and not text:
                 raise DatasetError(f"{where}: field {f.name!r} is empty")
-        return cls(**values)
+        row = cls(**values)
+        row.check(where=where)
+        return row
+
+    def check(self, *, where: str) -> None:
+        """Refuse values no clip can have; ``where`` goes into the message, with the field."""
+        check_clip_id(self.clip_id, where=where)
+        ranges = {  # field: (least, greatest, NaN allowed: unknown); the least is excluded for a frequency
+            "weight_g": (0, math.inf, True), "angle_deg": (-360, 360, True), "frequency_hz": (0, math.inf, True),
+            "noise_gain": (0, 1, True), "room_level_dbfs": (-math.inf, math.inf, True),
+            "handover": (0, math.inf, False), "shake_index": (0, math.inf, False), "sample_rate": (1, math.inf, False),
+            "channels": (1, math.inf, False), "n_samples": (1, math.inf, False), "start_sample": (0, math.inf, False),
+        }
+        for name, (least, greatest, nan_ok) in ranges.items():
+            value = getattr(self, name)
+            if nan_ok and isinstance(value, float) and math.isnan(value):
+                continue
+            above = value > least if name == "frequency_hz" else value >= least
+            if not (math.isfinite(value) and above and value <= greatest):
+                span = f"{'>' if name == 'frequency_hz' else '>='} {least}" + (
+                    f" and <= {greatest}" if math.isfinite(greatest) else "")
+                raise DatasetError(f"{where}: field {name!r} is {value!r}; it must be finite, {span}"
+                                   + (", or empty when unknown" if nan_ok else ""))
+        for name in ("sha256", "source_sha256"):
+            value = getattr(self, name)
+            if value and not _SHA256.fullmatch(value):
+                raise DatasetError(f"{where}: field {name!r} is not a sha256 (64 lowercase hex digits): {value!r}")

@@ -5,15 +5,38 @@ from __future__ import annotations
 import csv
 import hashlib
 import io
-import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import soundfile as sf
 
-from .format import FORMAT_VERSION, MANIFEST_COLUMNS, ClipRow, DatasetError, Target, recorded_sim_version, sha256_of
+from .format import (
+    MANIFEST_COLUMNS,
+    READABLE_VERSIONS,
+    ClipRow,
+    DatasetError,
+    Target,
+    audio_present,
+    inside,
+    read_info,
+    recorded_sim_version,
+    sha256_of,
+)
 
-__all__ = ["Dataset", "open_dataset"]
+__all__ = ["Dataset", "Verified", "open_dataset"]
+
+V1_COLUMNS = MANIFEST_COLUMNS[: MANIFEST_COLUMNS.index("start_sample") + 1]
+
+
+@dataclass(frozen=True)
+class Verified:
+    """What :meth:`Dataset.verify` checked: ``clips`` rows, ``read`` audio files read and checked, ``absent``
+    audio files not there (only a dataset of embeddings may lack them)."""
+
+    clips: int
+    read: int
+    absent: int
 
 
 class Dataset:
@@ -29,6 +52,8 @@ class Dataset:
         The label list, in order.
     target : Target
         What the ``weight_g`` column holds (name and unit; grams by default).
+    has_audio : bool
+        False for a dataset of shake embeddings without audio (``dataset.json``'s ``"audio": "absent"``).
     """
 
     def __init__(self, root: str | Path) -> None:
@@ -38,39 +63,52 @@ class Dataset:
         for path in (info_path, manifest):
             if not path.is_file():
                 raise DatasetError(f"{path}: missing; a dataset folder holds dataset.json, manifest.csv, audio/")
-        try:
-            self.info = json.loads(info_path.read_text())
-        except json.JSONDecodeError as e:
-            raise DatasetError(f"{info_path}: not valid JSON ({e})") from None
-        if self.info.get("format_version") != FORMAT_VERSION:
-            raise DatasetError(f"{info_path}: format_version {self.info.get('format_version')!r}, "
-                               f"this code reads {FORMAT_VERSION}")
+        self.info = read_info(info_path)
+        version = self.info.get("format_version")
+        if version not in READABLE_VERSIONS:
+            raise DatasetError(f"{info_path}: format_version {version!r}, this code reads {list(READABLE_VERSIONS)}")
+        self.has_audio = audio_present(self.info)
+        if self.info.get("audio", "present") not in ("present", "absent"):
+            raise DatasetError(f"{info_path}: field 'audio' must be \"present\" or \"absent\", got "
+                               f"{self.info['audio']!r}")
+        backend = self.info.get("backend")
+        if backend == "sim" and recorded_sim_version(self.info) is None:
+            raise DatasetError(f"{info_path}: a simulated dataset without backend_settings.sim_version: which "
+                               "simulator made it is unknown; record it again (python -m nico_shake_env.record)")
         self.materials = tuple(self.info.get("materials", ()))
         self.target = Target.of(self.info, where=str(info_path))
         self.sample_rate = self.info.get("sample_rate")
+        self._resolved = self.root.resolve()
         self.rows: list[ClipRow] = []
-        seen: dict[str, int] = {}
-        with manifest.open(newline="") as f:
-            reader = csv.DictReader(f)
-            missing = [c for c in MANIFEST_COLUMNS if c not in (reader.fieldnames or ())]
-            if missing:
-                raise DatasetError(f"{manifest}: missing columns {missing}")
-            for line, record in enumerate(reader, start=2):
-                where = f"{manifest}, row {line}"
-                row = ClipRow.from_csv(record, where=where)
-                if row.clip_id in seen:
-                    raise DatasetError(f"{where}: duplicate clip_id {row.clip_id!r} (first at row {seen[row.clip_id]})")
-                if row.material not in self.materials:
-                    raise DatasetError(f"{where}: unknown material {row.material!r}; dataset.json lists "
-                                       f"{list(self.materials)}")
-                if self.sample_rate is not None and row.sample_rate != self.sample_rate:
-                    raise DatasetError(f"{where}: sample_rate {row.sample_rate} but the dataset's is "
-                                       f"{self.sample_rate}")
-                if not (self.root / row.file).is_file():
-                    raise DatasetError(f"{where}: file {row.file!r} is missing")
-                seen[row.clip_id] = line
-                self.rows.append(row)
-        self._line = {row.clip_id: seen[row.clip_id] for row in self.rows}
+        self._line: dict[str, int] = {}
+        try:
+            text = manifest.read_bytes().decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise DatasetError(f"{manifest}: not UTF-8 text ({e})") from None
+        reader = csv.DictReader(io.StringIO(text))
+        columns = MANIFEST_COLUMNS if version == 2 else V1_COLUMNS
+        if missing := [c for c in columns if c not in (reader.fieldnames or ())]:
+            raise DatasetError(f"{manifest}: missing columns {missing}")
+        for line, record in enumerate(reader, start=2):
+            self._add(ClipRow.from_csv(record, where=f"{manifest}, row {line}"), line, backend)
+
+    def _add(self, row: ClipRow, line: int, backend: str | None) -> None:
+        """Check one parsed row against the set and keep it."""
+        where = f"{self.root / 'manifest.csv'}, row {line}"
+        if row.clip_id in self._line:
+            raise DatasetError(f"{where}: duplicate clip_id {row.clip_id!r} (first at row {self._line[row.clip_id]})")
+        if row.material not in self.materials:
+            raise DatasetError(f"{where}: unknown material {row.material!r}; dataset.json lists "
+                               f"{list(self.materials)}")
+        if backend is not None and row.backend != backend:
+            raise DatasetError(f"{where}: field 'backend' is {row.backend!r}, but dataset.json says {backend!r}")
+        if self.sample_rate is not None and row.sample_rate != self.sample_rate:
+            raise DatasetError(f"{where}: sample_rate {row.sample_rate} but the dataset's is {self.sample_rate}")
+        path = inside(self._resolved, row.file, where=where)
+        if self.has_audio and not path.is_file():
+            raise DatasetError(f"{where}: file {row.file!r} is missing")
+        self._line[row.clip_id] = line
+        self.rows.append(row)
 
     @property
     def manifest_sha256(self) -> str:
@@ -88,8 +126,12 @@ class Dataset:
     def audio(self, index: int) -> np.ndarray:
         """The checked audio of clip ``index``: float32 (n_samples, channels)."""
         row = self.rows[index]
-        path = self.root / row.file
-        where = f"{self.root / 'manifest.csv'}, row {self._line[row.clip_id]} ({path})"
+        path = inside(self._resolved, row.file, where=self.where(index))
+        where = f"{self.where(index)} ({path})"
+        if not self.has_audio and not path.is_file():
+            command = self.info.get("record_command", "python -m nico_shake_env.record ...")
+            raise DatasetError(f"{where}: this dataset holds shake embeddings and no audio; record its audio with "
+                               f"`{command}`")
         data = path.read_bytes()
         if hashlib.sha256(data).hexdigest() != row.sha256:
             raise DatasetError(f"{where}: sha256 does not match the manifest (file changed or damaged)")
@@ -108,10 +150,16 @@ class Dataset:
             raise DatasetError(f"{where}: NaN or inf samples")
         return audio
 
-    def verify(self) -> None:
-        """Read and check every clip."""
-        for i in range(len(self)):
+    def audio_on_disk(self, index: int) -> bool:
+        """Whether clip ``index``'s audio file is there (always, for a dataset with audio)."""
+        return inside(self._resolved, self.rows[index].file, where=self.where(index)).is_file()
+
+    def verify(self) -> Verified:
+        """Read and check every audio file there is; in a dataset with audio every one must be there."""
+        present = [i for i in range(len(self)) if self.audio_on_disk(i)]
+        for i in present:
             self.audio(i)
+        return Verified(len(self), len(present), len(self) - len(present))
 
     def where(self, index: int) -> str:
         """Where row ``index`` is, for error messages: ``"<manifest>, row N (clip id)"``."""

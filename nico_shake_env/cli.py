@@ -1,0 +1,35 @@
+"""What every command does with a bad input: one line on stderr, no traceback, exit status 2.
+
+``main = refuses_bad_input(main)`` (or as a decorator): a :class:`ValueError` (``DatasetError`` and the
+checkpoint errors are ones) or an :class:`OSError` (a missing or unreadable file) raised by ``main`` ends the
+program with ``<prog>: error: <message>`` on stderr, as argparse ends it for a bad option. The message is the
+exception's, which names the file, the row and the field where there are ones.
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+__all__ = ["INPUT_ERRORS", "refuses_bad_input"]
+
+INPUT_ERRORS = (ValueError, OSError)
+
+
+def refuses_bad_input(main: Callable) -> Callable:
+    """``main`` with its input errors turned into one line on stderr and ``SystemExit(2)``."""
+
+    @functools.wraps(main)
+    def run(*args, **kwargs):
+        try:
+            return main(*args, **kwargs)
+        except INPUT_ERRORS as exc:
+            message = str(exc).strip().replace("\n", " ") or type(exc).__name__
+            if isinstance(exc, OSError) and exc.filename is not None and str(exc.filename) not in message:
+                message = f"{exc.filename}: {message}"
+            sys.stderr.write(f"{Path(sys.argv[0]).name}: error: {message}\n")
+            raise SystemExit(2) from None
+
+    return run
