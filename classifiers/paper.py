@@ -41,6 +41,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from nico_shake_env.cli import refuses_bad_input
 from nico_shake_env.dataset import GRAMS, Target, recorded_sim_version
 from nico_shake_env.parallel import EXECUTORS, ordered_map
 
@@ -231,10 +232,10 @@ def _load_init(path: Path, data: LoadedData) -> tuple[PaperNet, FeatureSettings]
     payload = load_checkpoint(path)
     model = load_network(payload)
     if not isinstance(model, PaperNet) or model.is_regressor:
-        raise SystemExit(f"{path} holds no paper material net (a {payload['kind']!r} network); make one with "
+        raise ValueError(f"{path} holds no paper material net (a {payload['kind']!r} network); make one with "
                          "`python -m classifiers.paper --save-material` on simulated data")
     if payload["features"].sample_rate != data.sample_rate:
-        raise SystemExit(f"{path} hears {payload['features'].sample_rate} Hz, the data are at {data.sample_rate} Hz")
+        raise ValueError(f"{path} hears {payload['features'].sample_rate} Hz, the data are at {data.sample_rate} Hz")
     return model, payload["features"]
 
 
@@ -295,6 +296,7 @@ def run_split(job: tuple) -> dict:
             "material_net": mat_model if s == 0 else None}
 
 
+@refuses_bad_input
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(prog="python -m classifiers.paper", description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, required=True, help="dataset folder (nico_shake_env.dataset)")
@@ -338,7 +340,7 @@ def main(argv: list[str] | None = None) -> dict:
         tasks = choose_tasks(args.task, data)
         test_takes = None if args.test_takes is None else [int(t) for t in args.test_takes.split(",")]
     except ValueError as e:
-        raise SystemExit(f"{args.data}: {e}") from None
+        raise ValueError(f"{args.data}: {e}") from None
     n_cls = len(labels)
     init, fs_init = _load_init(args.init, data) if args.init else (None, None)
     fs_mat = fs_init or FeatureSettings(sample_rate=data.sample_rate, n_mfcc=21, level=args.level,
@@ -368,7 +370,7 @@ def main(argv: list[str] | None = None) -> dict:
         splits = [make_split(data, args.split, np.random.default_rng([args.seed, s]), fold=s, test_takes=test_takes)
                   for s in range(args.splits)]
     except ValueError as e:
-        raise SystemExit(f"{args.data}: {e}") from None
+        raise ValueError(f"{args.data}: {e}") from None
     sizes = [{"train": len(tr), "val": len(va), "test": len(te)} for tr, va, te in splits]
     log(f"split sizes: {sizes[0]['train']} train, {sizes[0]['val']} validation, {sizes[0]['test']} test clips")
     shared = SplitData(tasks, f_mat, f_wgt, mat_y, w_y, n_cls, init, args.max_epochs, args.seed,

@@ -25,6 +25,7 @@ import torch
 from tqdm import tqdm
 
 from nico_shake_env.bootstrap import group_bootstrap
+from nico_shake_env.cli import refuses_bad_input
 
 from .clips import featurize
 from .data import LoadedData, load_clips
@@ -53,6 +54,7 @@ def _runs(data: LoadedData, seeds: int):
                     yield test, chosen, seed
 
 
+@refuses_bad_input
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(prog="python -m classifiers.pretraining_study", description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, required=True, help="an imported dataset with two or more takes")
@@ -65,11 +67,11 @@ def main(argv: list[str] | None = None) -> dict:
     torch.set_num_threads(args.threads)
     data = load_clips(args.data)
     if len(set(data.takes)) < 2:
-        raise SystemExit(f"{args.data}: needs two or more takes (the manifest's handover column)")
+        raise ValueError(f"{args.data}: needs two or more takes (the manifest's handover column)")
     sim = SensingCore.load(args.init)
     settings = sim.features
     if data.sample_rate != settings.sample_rate:
-        raise SystemExit(f"{args.data} is at {data.sample_rate} Hz, {args.init} hears {settings.sample_rate} Hz")
+        raise ValueError(f"{args.data} is at {data.sample_rate} Hz, {args.init} hears {settings.sample_rate} Hz")
     feats = featurize(data.clips, settings)
     takes, groups = np.asarray(data.takes), np.array([c.group for c in data.clips])
     material = np.array([c.material for c in data.clips])

@@ -17,6 +17,8 @@ import argparse
 import json
 from pathlib import Path
 
+from nico_shake_env.cli import refuses_bad_input
+
 from .clips import featurize
 from .data import load_clips
 from .sensing import DEFAULT_CHECKPOINT, SensingCore
@@ -58,6 +60,7 @@ def movement_table(by_movement: dict) -> str:
     return "\n".join(lines)
 
 
+@refuses_bad_input
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(prog="python -m classifiers.report", description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, required=True)
@@ -71,11 +74,11 @@ def main(argv: list[str] | None = None) -> dict:
     try:
         data = load_clips(args.data, labels=core.labels)
     except ValueError as e:
-        raise SystemExit(f"{e} (the core's labels)") from None
+        raise ValueError(f"{e} (the core's labels)") from None
     if core.fingerprint.get("data_sha256") == data.manifest_sha256:
-        raise SystemExit(f"{args.data} is the dataset the core was trained on: report on clips it never heard")
+        raise ValueError(f"{args.data} is the dataset the core was trained on: report on clips it never heard")
     if data.sample_rate != core.features.sample_rate:
-        raise SystemExit(f"{args.data} is at {data.sample_rate} Hz, the core hears {core.features.sample_rate} Hz")
+        raise ValueError(f"{args.data} is at {data.sample_rate} Hz, the core hears {core.features.sample_rate} Hz")
     ks = tuple(int(k) for k in args.shakes.split(","))
     feats = featurize(data.clips, core.features)
     by_shakes = evaluate_streaming(core.model, data.clips, core.features, ks=ks, feats=feats)

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from nico_shake_env.cli import refuses_bad_input
 from nico_shake_env.dataset import recorded_sim_version
 from nico_shake_env.version import SIM_VERSION, check_same_simulator
 
@@ -45,6 +46,7 @@ from .train_streaming import RUN_SHARE, accuracy_by_movement, evaluate_streaming
 __all__ = ["main"]
 
 
+@refuses_bad_input
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(prog="python -m classifiers.train_default", description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, required=True)
@@ -64,14 +66,14 @@ def main(argv: list[str] | None = None) -> dict:
     try:
         check_same_simulator(recorded, SIM_VERSION, what="the live simulator's audio")
     except ValueError as e:
-        raise SystemExit(f"{args.data}: {e}") from None
+        raise ValueError(f"{args.data}: {e}") from None
     init = SensingCore.load(args.init) if args.init else None
     settings = init.features if init else FeatureSettings(sample_rate=data.sample_rate)
     if data.sample_rate != settings.sample_rate:
-        raise SystemExit(f"{args.data} is at {data.sample_rate} Hz, {args.init} hears {settings.sample_rate} Hz")
+        raise ValueError(f"{args.data} is at {data.sample_rate} Hz, {args.init} hears {settings.sample_rate} Hz")
     tr, va = split_by_handover([c.group for c in data.clips], data.capsules, np.random.default_rng(args.seed))
     if not len(va):
-        raise SystemExit(f"{args.data}: needs two or more hand-overs of a capsule to hold one out")
+        raise ValueError(f"{args.data}: needs two or more hand-overs of a capsule to hold one out")
     train = [data.clips[i] for i in tr]
     val = [data.clips[i] for i in va]
     print(f"{len(train)} training clips, {len(val)} held-out clips ({len({c.group for c in val})} hand-overs)")

@@ -17,6 +17,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+from nico_shake_env.cli import refuses_bad_input
+
 __all__ = ["AGENT", "BENCHMARK", "DATA_ROOT", "DATASETS", "PlannedDataset", "SENSING_DATA_SEED", "ensure_dataset",
            "main", "recorded_meanwhile"]
 
@@ -132,8 +134,8 @@ def _complete(path: Path, planned: PlannedDataset) -> bool:
 
 
 def _stale(path: Path, planned: PlannedDataset) -> str | None:
-    """How the dataset at ``path`` differs from ``planned`` (format and simulator version, shakes, seed, hand-overs, the order of
-    a hand-over's shakes), or None."""
+    """How the dataset at ``path`` differs from ``planned`` (format and simulator version, shakes, seed, hand-overs,
+    the order of a hand-over's shakes), or None."""
     from nico_shake_env import CAPSULES, SIM_VERSION
     from nico_shake_env.dataset import FORMAT_VERSION, recorded_sim_version
     from nico_shake_env.record import plan_episodes
@@ -155,6 +157,7 @@ def _stale(path: Path, planned: PlannedDataset) -> str | None:
     return None
 
 
+@refuses_bad_input
 def main(argv: list[str] | None = None) -> list[Path]:
     parser = argparse.ArgumentParser(prog="python -m jobs.data", description="Record the main job's datasets.")
     parser.add_argument("--root", type=Path, default=DATA_ROOT, help="folder of the datasets (default: %(default)s)")

@@ -33,6 +33,7 @@ import numpy as np
 import yaml
 
 from classifiers.tpe import journal_storage, optimize_shared
+from nico_shake_env.cli import refuses_bad_input
 from nico_shake_env.parallel import ordered_map
 
 from .cli import parse_pairs
@@ -118,6 +119,7 @@ def run_search_worker(job: SearchJob) -> int:
     return optimize_shared(job.journal, "agent", objective, n_trials=job.n_trials, seed=job.seed, worker=job.worker)
 
 
+@refuses_bad_input
 def main(argv: list[str] | None = None) -> dict:
     import optuna
     import torch

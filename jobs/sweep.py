@@ -23,6 +23,7 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
+from nico_shake_env.cli import refuses_bad_input
 from nico_shake_env.parallel import EXECUTORS, ordered_map
 
 from .benchmark import choose_rules, fill_oracle, learned_rows, measure, report
@@ -62,6 +63,7 @@ def _run_row(result: dict, on_agent_data: dict) -> dict:
             "mean_return_on_agent_data": on_agent_data["mean_return"]}
 
 
+@refuses_bad_input
 def main(argv: list[str] | None = None) -> dict:
     import torch
 

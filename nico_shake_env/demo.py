@@ -17,6 +17,7 @@ from tqdm import tqdm
 
 from .backends import SimBackend
 from .capsules import CAPSULES, MATERIALS
+from .cli import refuses_bad_input
 from .commands import ShakeCommand
 
 
@@ -49,6 +50,7 @@ def spectrogram_grid(clips: dict[str, np.ndarray], sample_rate: int, path: Path)
     plt.close(fig)
 
 
+@refuses_bad_input
 def main(argv: list[str] | None = None) -> Path:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("out/demo"))

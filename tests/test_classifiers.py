@@ -381,7 +381,8 @@ def grid_data(tmp_path_factory):
                   handovers=1, seed=4, progress=False)
 
 
-def test_report_tables_accuracy_per_movement_and_refuses_the_cores_own_training_set(grid_data, tmp_path, capsys):
+def test_report_tables_accuracy_per_movement_and_refuses_the_cores_own_training_set(grid_data, tmp_path, capsys,
+                                                                                  refused):
     import hashlib
 
     from classifiers.report import main as report_main
@@ -403,8 +404,8 @@ def test_report_tables_accuracy_per_movement_and_refuses_the_cores_own_training_
     assert report["accumulation"] == {"max_drop": 0.0, "where": None, "ends_below_start": [], "holds": True}
     core.fingerprint = {"data_sha256": hashlib.sha256((grid_data / "manifest.csv").read_bytes()).hexdigest()}
     core.save(tmp_path / "core.pt")
-    with pytest.raises(SystemExit, match="the dataset the core was trained on"):
-        report_main(["--data", str(grid_data), "--checkpoint", str(tmp_path / "core.pt")])
+    refused(report_main, ["--data", str(grid_data), "--checkpoint", str(tmp_path / "core.pt")],
+            "is the dataset the core was trained on")
 
 
 def test_accumulation_finds_the_largest_fall_and_a_movement_that_ends_below_its_start():

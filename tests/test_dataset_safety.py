@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import soundfile as sf
 
-from nico_shake_env.dataset import MANIFEST_COLUMNS, DatasetError, DatasetWriter, open_dataset
+from nico_shake_env.dataset import MANIFEST_COLUMNS, DatasetError, DatasetWriter, Verified, open_dataset
 from nico_shake_env.dataset.embeddings_file import cache_files, read_embeddings, sidecar_of, write_embeddings
 from nico_shake_env.record import record
 
@@ -281,6 +281,8 @@ def test_swapped_embeddings_are_refused(embedded, tmp_path):
     _rewrite_cache(_cache(root), ids, vectors[[1, 0, *range(2, len(ids))]], keep_sidecar=True)
     with pytest.raises(DatasetError, match=r"\.npz: sha256 does not match its sidecar"):
         _read(root)
+    with pytest.raises(DatasetError, match=r"\.npz: sha256 does not match its sidecar"):
+        open_dataset(root).verify()
 
 
 @pytest.mark.parametrize(("damage", "message"), [
@@ -318,7 +320,7 @@ def test_a_dataset_of_embeddings_replays_as_its_audio_and_names_the_record_comma
     info = json.loads((root / "dataset.json").read_text())
     (root / "dataset.json").write_text(json.dumps({**info, "audio": "absent"}))
     dataset = open_dataset(root)
-    assert dataset.verify().absent == len(dataset) == 16
+    assert dataset.verify() == Verified(clips=16, read=0, absent=16, embeddings=1)
     with pytest.raises(DatasetError, match=r"holds shake embeddings and no audio; record its audio with "
                                            r"`python -m nico_shake_env.record --backend sim --protocol paper "
                                            r"--capsules rice-1,coins-2 --shakes 4 --handovers 2 --seed 0 --out DIR`"):

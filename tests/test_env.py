@@ -358,6 +358,7 @@ def test_replayed_clips_embeddings_are_kept_beside_the_dataset_for_the_next_proc
     import shutil
 
     from classifiers import SensingCore
+    from nico_shake_env.dataset.embeddings_file import cache_file, sidecar_of
     from nico_shake_env.envs import embeddings
 
     data = shutil.copytree(dataset, tmp_path / "data", ignore=shutil.ignore_patterns("embeddings"))
@@ -366,9 +367,10 @@ def test_replayed_clips_embeddings_are_kept_beside_the_dataset_for_the_next_proc
     env = _make("replay", data)
     first = _rollout(env, 3, [1, 5, 9, 0])
     env.close()
-    (kept,) = (data / "embeddings").iterdir()
+    sidecar, kept = sorted((data / "embeddings").iterdir())
     inner = env.unwrapped
-    assert kept == embeddings.cache_file(data, inner._weights, inner.backend.dataset.manifest_sha256)
+    assert kept == cache_file(data, inner._weights, inner.backend.dataset.manifest_sha256)
+    assert sidecar == sidecar_of(kept)
     with np.load(kept) as saved:
         assert len(saved["clip_ids"]) == 3 and saved["embeddings"].shape[0] == 3  # the 3 clips heard
     for name in ("_STORES", "_ON_DISK"):  # the next process reads them instead of encoding the clips again

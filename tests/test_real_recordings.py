@@ -51,11 +51,11 @@ def test_import_carries_a_numeric_target_from_the_file_names(matchbox, capsys):
     assert summary.dropped_tails == 12 and summary.dropped_s == pytest.approx(12 * 0.15)
 
 
-def test_one_material_trains_the_weight_net_by_take_in_the_targets_unit(matchbox, tmp_path):
+def test_one_material_trains_the_weight_net_by_take_in_the_targets_unit(matchbox, tmp_path, refused):
     root, _ = matchbox
     assert choose_tasks(None, load_clips(root)) == ("weight",)  # the default on one material
-    with pytest.raises(SystemExit, match="one material"):
-        paper_main(["--data", str(root), "--out", str(tmp_path / "m"), "--task", "material", "--quiet"])
+    refused(paper_main, ["--data", str(root), "--out", str(tmp_path / "m"), "--task", "material", "--quiet"],
+            "one material")
     res = paper_main(["--data", str(root), "--out", str(tmp_path / "w"), "--task", "weight", "--split", "take",
                       "--test-takes", "3", "--splits", "1", "--max-epochs", "2", "--quiet"])
     assert res == json.loads((tmp_path / "w" / "results.json").read_text())
@@ -94,7 +94,7 @@ def ramp(tmp_path_factory):
     return root
 
 
-def test_streaming_core_trains_from_the_sim_core_and_reports_on_an_imported_label_set(ramp, tmp_path):
+def test_streaming_core_trains_from_the_sim_core_and_reports_on_an_imported_label_set(ramp, tmp_path, refused):
     metrics = train_default_main(["--data", str(ramp / "cut"), "--out", str(tmp_path / "ramp.pt"), "--max-epochs", "2",
                                   "--init", str(DEFAULT_CHECKPOINT)])
     labels = ("messing_nut_M4", "plastic_spheres", "screws", "steel_nut_M3", "steel_nut_M4")
@@ -105,11 +105,11 @@ def test_streaming_core_trains_from_the_sim_core_and_reports_on_an_imported_labe
                           str(tmp_path / "report")])
     assert report["labels"] == list(labels) and 0 <= report["by_shakes"]["1"]["accuracy"] <= 1
     assert list(report["by_movement"]) == [""]  # imported audio: movement unknown
-    with pytest.raises(SystemExit, match=r"materials \['messing_nut_M4'.*not in the label list.*core's labels"):
-        report_main(["--data", str(ramp / "hop")])  # the shipped core knows the ten materials only
+    refused(report_main, ["--data", str(ramp / "hop")],  # the shipped core knows the ten materials only
+            r"materials \['messing_nut_M4'.*not in the label list.*core's labels")
 
 
-def test_paper_material_net_starts_from_a_saved_one(ramp, tmp_path):
+def test_paper_material_net_starts_from_a_saved_one(ramp, tmp_path, refused):
     from classifiers import FeatureSettings, PaperMaterialNet, save_checkpoint
     from nico_shake_env.capsules import MATERIALS
 
@@ -120,8 +120,8 @@ def test_paper_material_net_starts_from_a_saved_one(ramp, tmp_path):
     assert res["init"] == str(sim_net) and res["tasks"] == ["material"] and len(res["labels"]) == 5
     assert res["features"]["material"] == FeatureSettings(n_mfcc=21, level=False).to_dict()
     assert res["split_sizes"]["test"] == sum(r.handover == 4 for r in open_dataset(ramp / "cut").rows)
-    with pytest.raises(SystemExit, match="holds no paper material net"):
-        paper_main(["--data", str(ramp / "cut"), "--out", str(tmp_path / "x"), "--init", str(DEFAULT_CHECKPOINT)])
+    refused(paper_main, ["--data", str(ramp / "cut"), "--out", str(tmp_path / "x"), "--init", str(DEFAULT_CHECKPOINT)],
+            "holds no paper material net")
 
 
 def test_pretraining_study_validates_on_training_recordings_and_resamples_whole_recordings():

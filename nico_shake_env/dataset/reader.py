@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import soundfile as sf
 
+from .embeddings_file import cache_files, read_embeddings
 from .format import (
     MANIFEST_COLUMNS,
     READABLE_VERSIONS,
@@ -32,11 +33,13 @@ V1_COLUMNS = MANIFEST_COLUMNS[: MANIFEST_COLUMNS.index("start_sample") + 1]
 @dataclass(frozen=True)
 class Verified:
     """What :meth:`Dataset.verify` checked: ``clips`` rows, ``read`` audio files read and checked, ``absent``
-    audio files not there (only a dataset of embeddings may lack them)."""
+    audio files not there (only a dataset of embeddings may lack them), ``embeddings`` files checked against their
+    sidecars."""
 
     clips: int
     read: int
     absent: int
+    embeddings: int
 
 
 class Dataset:
@@ -155,11 +158,15 @@ class Dataset:
         return inside(self._resolved, self.rows[index].file, where=self.where(index)).is_file()
 
     def verify(self) -> Verified:
-        """Read and check every audio file there is; in a dataset with audio every one must be there."""
+        """Read and check every audio file there is (in a dataset with audio every one must be there) and every
+        embeddings file of this manifest."""
         present = [i for i in range(len(self)) if self.audio_on_disk(i)]
         for i in present:
             self.audio(i)
-        return Verified(len(self), len(present), len(self) - len(present))
+        caches = cache_files(self.root, self.manifest_sha256)
+        for path in caches:
+            read_embeddings(path, manifest_sha256=self.manifest_sha256, clips=self._line.keys())
+        return Verified(len(self), len(present), len(self) - len(present), len(caches))
 
     def where(self, index: int) -> str:
         """Where row ``index`` is, for error messages: ``"<manifest>, row N (clip id)"``."""
