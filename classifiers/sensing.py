@@ -13,7 +13,13 @@ import torch
 from nico_shake_env.audio.resample import resample
 from nico_shake_env.capsules import CAPSULES, MATERIALS
 
-from .checkpoint import load_checkpoint, load_network, save_checkpoint
+from .checkpoint import (
+    CheckpointMismatchError,
+    CheckpointNotFoundError,
+    load_checkpoint,
+    load_network,
+    save_checkpoint,
+)
 from .features import FeatureSettings, mfcc
 from .networks import LOG_STD_RANGE, StreamingNet
 
@@ -102,12 +108,12 @@ class SensingCore:
     def load(cls, path: str | Path, features: FeatureSettings | None = None) -> SensingCore:
         """From a checkpoint made by :meth:`save` or :mod:`classifiers.train_default`, with its own labels."""
         if not Path(path).is_file():
-            raise FileNotFoundError(f"no sensing checkpoint at {path}; make one with `{TRAIN_DEFAULT_COMMAND}` "
-                                    "(DIR: a dataset folder from the recordings pipeline)")
+            raise CheckpointNotFoundError(f"no sensing checkpoint at {path}; make one with `{TRAIN_DEFAULT_COMMAND}` "
+                                          "(DIR: a dataset folder from the recordings pipeline)")
         payload = load_checkpoint(path, features=features)
         model = load_network(payload)
         if not isinstance(model, StreamingNet):
-            raise ValueError(f"{path} holds a {payload['kind']!r} network, not a streaming one")
+            raise CheckpointMismatchError("kind", payload["kind"], "streaming", path)
         return cls(model, payload["features"], payload["labels"], payload["fingerprint"])
 
     @classmethod

@@ -265,8 +265,8 @@ def test_paper_command_on_tiny_dataset(sim_clips, tmp_path):
     from nico_shake_env.dataset import DatasetWriter
 
     root = tmp_path / "ds"
-    writer = DatasetWriter(root, {"backend": "sim", "sample_rate": 48_000, "materials": list(MATERIALS)},
-                           audio_format="wav")
+    writer = DatasetWriter(root, {"backend": "sim", "backend_settings": {"sim_version": SIM_VERSION},
+                                  "sample_rate": 48_000, "materials": list(MATERIALS)}, audio_format="wav")
     for i, c in enumerate(sim_clips):
         capsule, handover = c.group.split("/h")
         writer.add(c.audio, 48_000, clip_id=f"c{i:03d}", capsule_id=capsule, material=MATERIALS[c.material],

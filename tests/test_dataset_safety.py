@@ -85,15 +85,23 @@ def test_a_lost_manifest_keeps_every_clip(small, tmp_path):
     assert _listing(root) == before
 
 
-def test_an_out_that_is_a_file_is_refused_on_one_line(tmp_path, capsys):
+def test_an_out_that_is_a_file_is_refused_on_one_line(tmp_path, refused):
     from nico_shake_env.record import main
 
     (tmp_path / "file").write_text("x")
-    with pytest.raises(SystemExit) as exit_:
-        main(["--out", str(tmp_path / "file"), "--capsules", "rice-1", "--shakes", "1", "--no-progress"])
-    err = capsys.readouterr().err
-    assert exit_.value.code == 2 and err.count("\n") == 1 and "file: is a file, not a folder" in err
-    assert "Traceback" not in err
+    refused(main, ["--out", str(tmp_path / "file"), "--capsules", "rice-1", "--shakes", "1", "--no-progress"],
+            "file: is a file, not a folder")
+
+
+@pytest.mark.parametrize(("option", "value"), [("--shakes", "0"), ("--handovers", "-1"), ("--seed", "-2"),
+                                               ("--workers", "0"), ("--capsules", "gold-1")])
+def test_the_recorders_options_are_checked_before_anything_is_written(tmp_path, refused, option, value):
+    from nico_shake_env.record import main
+
+    name = option.lstrip("-").rstrip("s") if option == "--capsules" else option.lstrip("-")
+    refused(main, ["--out", str(tmp_path / "ds"), option, value, "--no-progress"],
+            rf"error: .*{'unknown capsule' if option == '--capsules' else name}.*{value}")
+    assert not (tmp_path / "ds").exists()
 
 
 @pytest.mark.parametrize("tear", ["no-newline", "bad-sha256", "absent-file"])
@@ -213,6 +221,35 @@ def test_a_dataset_json_that_hides_what_made_the_clips_is_refused(small, tmp_pat
     (root / "dataset.json").write_text(json.dumps(info))
     with pytest.raises(DatasetError, match=message):
         open_dataset(root)
+
+
+@pytest.mark.parametrize(("field", "value"), [("materials", "rice"), ("materials", ["rice", "rice"]),
+                                              ("backend_settings", "sim"), ("sample_rate", -48000),
+                                              ("sample_rate", True)])
+def test_dataset_json_fields_of_the_wrong_type_are_named(small, tmp_path, field, value):
+    root = _copy(small, tmp_path)
+    info = json.loads((root / "dataset.json").read_text())
+    (root / "dataset.json").write_text(json.dumps({**info, field: value}))
+    with pytest.raises(DatasetError, match=rf"dataset.json: field '{field}' must be"):
+        open_dataset(root)
+
+
+def test_a_manifest_that_is_not_csv_is_named(small, tmp_path):
+    root = _copy(small, tmp_path)
+    text = (root / "manifest.csv").read_text()
+    (root / "manifest.csv").write_text(text + '"' + "x" * 200_000 + "\n")
+    with pytest.raises(DatasetError, match=r"manifest.csv, row \d+: not CSV"):
+        open_dataset(root)
+
+
+def test_an_embeddings_folder_that_links_outside_the_dataset_is_refused(embedded, tmp_path):
+    from nico_shake_env.envs import embeddings
+
+    root = _copy(embedded, tmp_path)
+    shutil.move(root / "embeddings", tmp_path / "elsewhere")
+    (root / "embeddings").symlink_to(tmp_path / "elsewhere")
+    with pytest.raises(DatasetError, match="the embeddings cache: field 'file' .* is not a relative path inside"):
+        embeddings.store("0" * 64, open_dataset(root))
 
 
 @pytest.mark.parametrize(("name", "content", "message"), [

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .format import DatasetError, sha256_of
+from .format import DatasetError, inside, sha256_of
 
 __all__ = ["cache_file", "cache_files", "read_embeddings", "sidecar_of", "write_embeddings"]
 
@@ -27,8 +27,11 @@ _RETRIES = 5  # a reader that meets a cache being replaced (new npz, old sidecar
 
 
 def cache_file(dataset_root: str | Path, weights: str, manifest_sha256: str) -> Path:
-    """Where the embeddings of ``weights`` for a dataset of this manifest are kept."""
-    return Path(dataset_root) / "embeddings" / f"{weights[:16]}-{manifest_sha256[:16]}.npz"
+    """Where the embeddings of ``weights`` for a dataset of this manifest are kept; refused if that is outside the
+    dataset folder (an ``embeddings`` link elsewhere)."""
+    name = f"embeddings/{weights[:16]}-{manifest_sha256[:16]}.npz"
+    inside(Path(dataset_root).resolve(), name, where=f"{dataset_root}: the embeddings cache")
+    return Path(dataset_root) / name
 
 
 def cache_files(dataset_root: str | Path, manifest_sha256: str) -> list[Path]:

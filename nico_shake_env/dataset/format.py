@@ -17,7 +17,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path, PurePosixPath
 
 __all__ = ["FORMAT_VERSION", "GRAMS", "MANIFEST_COLUMNS", "READABLE_VERSIONS", "ClipRow", "DatasetError", "Target",
-           "audio_present", "check_clip_id", "inside", "read_info", "recorded_sim_version", "sha256_of"]
+           "audio_present", "check_clip_id", "check_info", "inside", "read_info", "recorded_sim_version", "sha256_of"]
 
 FORMAT_VERSION = 2
 READABLE_VERSIONS = (1, 2)  # version 1 lacks the columns after start_sample and dataset.json's "audio"
@@ -76,6 +76,37 @@ def read_info(path: Path) -> dict:
         raise DatasetError(f"{path}: not JSON in UTF-8 ({exc})") from None
     if not isinstance(info, dict):
         raise DatasetError(f"{path}: not a JSON object but {type(info).__name__}")
+    return info
+
+
+_INFO_TYPES = {  # dataset.json field: (the types it may have, what it must be, said in an error)
+    "materials": (list, "a list of distinct non-empty strings"), "backend": (str, "a string"),
+    "backend_settings": (dict, "an object"), "sample_rate": (int, "a positive integer"),
+    "audio": (str, '"present" or "absent"'), "record_command": (str, "a string"),
+}
+
+
+def check_info(info: dict, *, where: str) -> dict:
+    """Refuse a ``dataset.json`` this code cannot read or whose fields have the wrong types; returns ``info``."""
+    if info.get("format_version") not in READABLE_VERSIONS:
+        raise DatasetError(f"{where}: format_version {info.get('format_version')!r}, this code reads "
+                           f"{list(READABLE_VERSIONS)}")
+    for name, (kind, what) in _INFO_TYPES.items():
+        value = info.get(name)
+        if value is None:
+            continue
+        good = isinstance(value, kind) and not isinstance(value, bool)
+        if name == "materials":
+            good = good and all(isinstance(m, str) and m for m in value) and len(set(value)) == len(value)
+        elif name == "sample_rate":
+            good = good and value > 0
+        elif name == "audio":
+            good = value in ("present", "absent")
+        if not good:
+            raise DatasetError(f"{where}: field {name!r} must be {what}, got {value!r}")
+    if info.get("backend") == "sim" and recorded_sim_version(info) is None:
+        raise DatasetError(f"{where}: a simulated dataset without backend_settings.sim_version: which simulator "
+                           "made it is unknown; record it again (python -m nico_shake_env.record)")
     return info
 
 

@@ -1,28 +1,43 @@
 """Import audio recorded elsewhere: ``python -m nico_shake_env.dataset.importer SRC --out DIR [...]``.
 
 Every WAV/FLAC file in ``SRC`` becomes clips of the dataset: resampled to the dataset's rate, mapped to its
-two channels (mono is duplicated, extra channels dropped, or ``--channels 1,0`` to pick), and cut into
-clips of ``--clip-s`` seconds every ``--hop-s`` (a tail shorter than a clip is dropped and counted in the
+two channels (mono is duplicated, extra channels dropped, or ``--channels 1,0`` to pick left and right), and cut
+into clips of ``--clip-s`` seconds every ``--hop-s`` (a tail shorter than a clip is dropped and counted in the
 summary; a file shorter than one clip gives one clip, padded with silence). All clips of one file share a
 ``group``, so splits keep a recording on one side.
 
-Each file's labels come from a CSV (``--labels``) or from a regular expression over file names
-(``--pattern``) whose named groups are the same columns:
+Each file's labels come from a CSV (``--labels``, UTF-8, one row per file) or from a regular expression over file
+names (``--pattern``) whose named groups are the same columns:
 
-- ``material``: the label (or ``--material NAME`` for every file, e.g. a dataset of one material);
+- ``material``: the label (or ``--material NAME`` for every file whose labels name none);
 - the regression target: column ``weight_g`` (grams) by default, or the column ``--target COLUMN:UNIT``
-  names (``--target matches:count``), a number; empty or absent: unknown;
-- ``take``: an integer, the take (recording session) a file belongs to, stored as the manifest's
-  ``handover``, what ``classifiers.paper --split take`` holds out; absent: each file its own take;
+  names (``--target matches:count``, then the column must be there), a finite number >= 0; empty or absent
+  (without --target): unknown;
+- ``take``: an integer >= 0, the take (recording session) a file belongs to, stored as the manifest's
+  ``handover``, what ``classifiers.paper --split take`` holds out; absent: each file its own take, numbered in
+  file-name order;
 - ``capsule_id``: the container, default the material.
+
+Everything is checked before the first clip is written: every file needs labels (labels for files not in SRC
+are ignored and named in the summary), and every file must be readable audio with at least one frame, no NaN or
+inf and no sample beyond full scale (|x| > 1; only the small overshoot that resampling makes is clipped).
+
+Running the import again resumes it. Each clip records the sha256 of its source; a source whose audio or labels
+differ from what its clips hold, or that is gone from SRC, is changed: the import refuses, naming them, unless
+``--on-change reimport`` replaces their clips (a gone source's are removed). Other ``--clip-s``, ``--hop-s``,
+``--channels`` or ``--target`` (or another SRC folder) make another dataset: give a new ``--out``.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import hashlib
+import io
 import math
+import numbers
 import re
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,30 +46,58 @@ import soundfile as sf
 from tqdm import tqdm
 
 from ..audio.resample import resample
+from ..cli import refuses_bad_input
 from ..recording import SAMPLE_RATE
 from .format import GRAMS, DatasetError, Target
 from .writer import DatasetWriter
 
-__all__ = ["ImportSummary", "import_folder", "main", "parse_target"]
+__all__ = ["ON_CHANGE", "ImportSummary", "import_folder", "main", "parse_target"]
 
 AUDIO_SUFFIXES = (".wav", ".flac")
 DEFAULT_CLIP_S = 0.625  # the paper's clips
+ON_CHANGE = ("refuse", "reimport")
+_SHOWN = 10  # names in one message
+_CLIP_ID = re.compile(r"(.+)_c[0-9]{3,}")  # <stem>_cNNN
 
 
 @dataclass(frozen=True)
 class ImportSummary:
-    """What an import wrote: ``files`` read, ``clips`` in the dataset, and the ``dropped_tails`` (files whose
-    last ``dropped_s`` seconds in all were shorter than a clip and left out)."""
+    """What an import did: ``files`` read, ``clips`` in the dataset from them (``written`` now), the
+    ``dropped_tails`` (files whose last ``dropped_s`` seconds in all were shorter than a clip and left out),
+    the ``changed`` sources whose clips were replaced or removed, and the ``ignored_labels`` (labels CSV rows for
+    files not in SRC)."""
 
     root: Path
     files: int
     clips: int
     dropped_tails: int
     dropped_s: float
+    written: int = 0
+    changed: tuple[str, ...] = ()
+    ignored_labels: tuple[str, ...] = ()
 
     def __str__(self) -> str:
-        return (f"dataset in {self.root}: {self.clips} clips from {self.files} files; {self.dropped_tails} tails "
-                f"shorter than a clip dropped ({self.dropped_s:.1f} s of audio)")
+        text = (f"dataset in {self.root}: {self.clips} clips from {self.files} files ({self.written} written now); "
+                f"{self.dropped_tails} tails shorter than a clip dropped ({self.dropped_s:.1f} s of audio)")
+        if self.changed:
+            text += f"; clips of changed sources replaced or removed ({len(self.changed)}): {_listed(self.changed)}"
+        if self.ignored_labels:
+            text += f"; labels of files not in SRC ignored ({len(self.ignored_labels)}): {_listed(self.ignored_labels)}"
+        return text
+
+
+@dataclass(frozen=True)
+class _Source:
+    """A file of SRC, checked: the fields its clips hold, where they start and the samples of its dropped tail."""
+
+    path: Path
+    fields: dict
+    starts: range
+    tail: int
+
+    @property
+    def clip_ids(self) -> list[str]:
+        return [f"{self.path.stem}_c{k:03d}" for k in range(len(self.starts))]
 
 
 def parse_target(text: str | None) -> tuple[str, Target]:
@@ -68,50 +111,202 @@ def parse_target(text: str | None) -> tuple[str, Target]:
     return column, Target(column, unit)
 
 
-def _labels_from_csv(path: Path, needed: tuple[str, ...]) -> dict[str, dict[str, str]]:
-    with path.open(newline="") as f:
-        reader = csv.DictReader(f)
-        for column in ("file", *needed):
-            if column not in (reader.fieldnames or ()):
-                raise DatasetError(f"{path}: labels CSV needs a {column!r} column")
-        return {row["file"]: row for row in reader}
+# ---- options ---------------------------------------------------------------------------------------------------
+def _seconds(name: str, value: float, rate: int) -> int:
+    """A duration option in samples at ``rate``: a finite number of seconds > 0 that is at least one sample."""
+    if not (isinstance(value, numbers.Real) and math.isfinite(value) and round(value * rate) >= 1):
+        raise ValueError(f"{name} must be a finite number of seconds, at least one sample (> 0), got {value!r}")
+    return round(value * rate)
 
 
-def _number(label: dict[str, str], column: str, kind: type, path: Path) -> float | int | None:
-    """The labels' ``column`` as ``kind`` (None when empty or absent); an error names the file and column."""
+def _left_right(channels: str | Sequence[int] | None) -> tuple[int, int] | None:
+    """``--channels``: two source channels >= 0, left and right, as ``"1,0"`` or ``(1, 0)``; None: the default."""
+    if channels is None:
+        return None
+    parts = channels.split(",") if isinstance(channels, str) else channels
+    if len(parts) != 2 or not all(re.fullmatch(r"[0-9]+", str(p).strip()) for p in parts):
+        raise ValueError(f"channels (--channels) must be two source channels >= 0, left and right (e.g. 1,0), "
+                         f"got {channels!r}")
+    return int(parts[0]), int(parts[1])
+
+
+# ---- labels ----------------------------------------------------------------------------------------------------
+def _csv_labels(path: Path, needed: dict[str, str]) -> dict[str, dict[str, str]]:
+    """The labels CSV's rows by file name: UTF-8 (a BOM is fine), each file once, with the columns ``needed``."""
+    try:
+        text = path.read_bytes().decode("utf-8-sig")
+    except OSError as e:
+        raise DatasetError(f"{path}: cannot read the labels CSV ({e.strerror})") from None
+    except UnicodeDecodeError as e:
+        raise DatasetError(f"{path}: the labels CSV is not UTF-8 text (byte 0x{e.object[e.start]:02x} at {e.start}); "
+                           "save it as UTF-8 (a spreadsheet's 'CSV UTF-8')") from None
+    reader = csv.DictReader(io.StringIO(text, newline=""), skipinitialspace=True)
+    for column, why in {"file": "each file's name in SRC", **needed}.items():
+        if column not in (reader.fieldnames or ()):
+            raise DatasetError(f"{path}: the labels CSV needs a {column!r} column ({why}); its columns are "
+                               f"{reader.fieldnames or []}")
+    labels, row_of = {}, {}
+    for number, row in enumerate(reader, start=2):
+        name = (row["file"] or "").strip()
+        if name in row_of:
+            raise DatasetError(f"{path}: rows {row_of[name]} and {number} both label {name!r}; keep one")
+        row_of[name] = number
+        labels[name] = {k: (v or "").strip() for k, v in row.items() if k is not None}
+    return labels
+
+
+def _pattern_labels(pattern: str, needed: dict[str, str], files: list[Path]) -> dict[str, dict[str, str]]:
+    """The named groups of ``pattern`` over the names of the ``files`` it matches."""
+    try:
+        regex = re.compile(pattern)
+    except re.error as e:
+        raise ValueError(f"pattern {pattern!r} is not a regular expression: {e}") from None
+    for group, why in needed.items():
+        if group not in regex.groupindex:
+            raise ValueError(f"pattern {pattern!r} has no (?P<{group}>...) group ({why})")
+    return {p.name: m.groupdict() for p in files if (m := regex.fullmatch(p.name))}
+
+
+def _labels(files: list[Path], labels_csv: str | Path | None, pattern: str | None,
+            needed: dict[str, str]) -> dict[str, dict[str, str | None]]:
+    """Each file's labels by name (and the labels CSV's rows for other files); refused unless every file has some."""
+    if labels_csv is not None:
+        labels, why = _csv_labels(Path(labels_csv), needed), f"no label in the labels CSV {labels_csv}"
+    else:
+        labels, why = _pattern_labels(pattern, needed, files), f"file name does not match the pattern {pattern!r}"
+    if unlabelled := [p.name for p in files if p.name not in labels]:
+        raise DatasetError(f"{_listed(unlabelled)}: {why}; every file in {files[0].parent} needs labels. Nothing "
+                           "was written")
+    return labels
+
+
+def _number(label: dict[str, str | None], column: str, kind: type, path: Path) -> float | int | None:
+    """The labels' ``column`` as ``kind``, finite and >= 0 (None when empty or absent); an error names the file
+    and the column."""
     text = (label.get(column) or "").strip()
     if not text:
         return None
     try:
-        return kind(text)
+        value = kind(text)
     except ValueError:
         raise DatasetError(f"{path}: label {column!r} is not a valid {kind.__name__}: {text!r}") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise DatasetError(f"{path}: label {column!r} is {text!r}; it must be a finite number >= 0, or empty when "
+                           "unknown")
+    return value
 
 
-def _label(path: Path, labels: dict | None, pattern: re.Pattern | None) -> dict[str, str]:
-    if labels is not None:
-        if path.name not in labels:
-            raise DatasetError(f"{path}: no label in the labels CSV")
-        return labels[path.name]
-    match = pattern.fullmatch(path.name)
-    if not match:
-        raise DatasetError(f"{path}: file name does not match the label pattern {pattern.pattern!r}")
-    return match.groupdict()
+def _fields(path: Path, label: dict[str, str | None], take: int, column: str, material: str | None) -> dict:
+    """The fields every clip of ``path`` holds, from its labels (``take``: its default take)."""
+    name = label.get("material") or material
+    if not name:
+        raise DatasetError(f"{path}: no material in its labels and no default material given")
+    value = _number(label, column, float, path)
+    file_take = _number(label, "take", int, path)
+    return {"capsule_id": label.get("capsule_id") or name, "material": name,
+            "weight_g": math.nan if value is None else value, "handover": take if file_take is None else file_take,
+            "angle_deg": math.nan, "frequency_hz": math.nan, "backend": "import", "group": path.stem,
+            "source": path.name}
 
 
-def _to_rate(audio: np.ndarray, rate: int, target: int) -> np.ndarray:
-    if rate == target:
-        return audio
-    # a full-scale recording overshoots a little when resampled: a recorder clips there
-    return np.clip(resample(audio, rate, target), -1.0, 1.0)
+# ---- audio -----------------------------------------------------------------------------------------------------
+def _source_audio(path: Path, sample_rate: int, channels: tuple[int, int] | None) -> tuple[np.ndarray, str]:
+    """A source's checked audio at ``sample_rate`` on its two channels, and the sha256 of the file."""
+    try:
+        data = path.read_bytes()
+        audio, rate = sf.read(io.BytesIO(data), dtype="float32", always_2d=True)
+    except (OSError, sf.LibsndfileError, RuntimeError) as e:
+        raise DatasetError(f"{path}: unreadable audio ({e})") from None
+    if not len(audio):
+        raise DatasetError(f"{path}: no audio (0 frames)")
+    if not np.isfinite(audio).all():
+        raise DatasetError(f"{path}: NaN or inf samples")
+    if (peak := float(np.abs(audio).max())) > 1.0:
+        raise DatasetError(f"{path}: samples beyond full scale (peak {peak:.3g}, {20 * math.log10(peak):+.1f} dBFS), "
+                           "which the dataset cannot hold; scale the recording to within ±1")
+    left_right = channels or ((0, 0) if audio.shape[1] == 1 else (0, 1))  # only given channels can be missing
+    if max(left_right) >= audio.shape[1]:
+        raise DatasetError(f"{path}: has {audio.shape[1]} channels, too few for --channels {left_right[0]},"
+                           f"{left_right[1]} (channels count from 0)")
+    audio = audio[:, list(left_right)]
+    if rate != sample_rate:  # resampling a full-scale recording overshoots a little: a recorder clips there
+        audio = np.clip(resample(audio, rate, sample_rate), -1.0, 1.0)
+    return audio, hashlib.sha256(data).hexdigest()
 
 
-def _to_channels(audio: np.ndarray, channels: tuple[int, ...] | None, path: Path) -> np.ndarray:
-    if channels is None:
-        channels = (0, 0) if audio.shape[1] == 1 else (0, 1)
-    if max(channels) >= audio.shape[1]:
-        raise DatasetError(f"{path}: has {audio.shape[1]} channels, cannot map {channels}")
-    return audio[:, list(channels)]
+def _plan(path: Path, fields: dict, n: int, hop: int, sample_rate: int, channels: tuple[int, int] | None) -> _Source:
+    """Check ``path``'s audio and say where its clips of ``n`` samples start."""
+    audio, digest = _source_audio(path, sample_rate, channels)
+    frames = max(len(audio), n)
+    starts = range(0, frames - n + 1, hop)
+    return _Source(path, {**fields, "source_sha256": digest}, starts, frames - starts[-1] - n)
+
+
+def _write(writer: DatasetWriter, source: _Source, n: int, sample_rate: int, channels: tuple[int, int] | None) -> int:
+    """Write the clips of ``source`` the dataset lacks; returns how many."""
+    todo = [k for k, clip_id in enumerate(source.clip_ids) if clip_id not in writer.done]
+    if not todo:
+        return 0
+    audio, digest = _source_audio(source.path, sample_rate, channels)
+    if digest != source.fields["source_sha256"]:
+        raise DatasetError(f"{source.path}: changed while it was being imported; run the import again")
+    audio = np.pad(audio, ((0, max(0, n - len(audio))), (0, 0)))
+    for k in todo:
+        start = source.starts[k]
+        writer.add(audio[start : start + n], sample_rate, clip_id=source.clip_ids[k], shake_index=k,
+                   start_sample=start, **source.fields)
+    return len(todo)
+
+
+# ---- a rerun ---------------------------------------------------------------------------------------------------
+def _changes(writer: DatasetWriter, sources: list[_Source], column: str) -> dict[str, str]:
+    """The sources whose clips in the dataset hold other audio or labels than this import would write, or that
+    are gone from SRC: their name -> what changed."""
+    planned = {s.path.name: s.fields for s in sources}
+    labels = {"material": "material", "weight_g": column, "handover": "take", "capsule_id": "capsule_id"}
+    changes = {}
+    for row in writer.rows.values():
+        if row.source in changes:
+            continue
+        fields = planned.get(row.source)
+        if fields is None:
+            changes[row.source] = "gone from SRC"
+            continue
+        what = ["audio (sha256)"] if row.source_sha256 != fields["source_sha256"] else []
+        what += [f"{name} {_shown(getattr(row, key))} -> {_shown(fields[key])}" for key, name in labels.items()
+                 if _shown(getattr(row, key)) != _shown(fields[key])]
+        if what:
+            changes[row.source] = ", ".join(what)
+    return changes
+
+
+def _shown(value) -> str:
+    return "empty" if isinstance(value, float) and math.isnan(value) else repr(value)
+
+
+def _listed(names: Collection[str], sep: str = ", ") -> str:
+    names = list(names)
+    return sep.join(names[:_SHOWN]) + (f" and {len(names) - _SHOWN} more" if len(names) > _SHOWN else "")
+
+
+def _planned(stems: set[str]) -> Callable[[str], bool]:
+    """Whether a clip id is one this import writes: ``<stem>_cNNN`` of a file in SRC."""
+    return lambda clip_id: (m := _CLIP_ID.fullmatch(clip_id)) is not None and m[1] in stems
+
+
+def _audio_files(src: Path, out: Path) -> list[Path]:
+    if not src.is_dir():
+        raise DatasetError(f"{src}: {'not a folder' if src.exists() else 'no such folder'}; SRC is the folder of "
+                           ".wav/.flac files to import")
+    if out.resolve() == src.resolve():
+        raise DatasetError(f"{out}: is SRC; give --out a new or empty folder for the dataset")
+    files = sorted(p for p in src.iterdir() if p.is_file() and p.suffix.lower() in AUDIO_SUFFIXES)
+    if not files:
+        raise DatasetError(f"{src}: no .wav or .flac files")
+    stems = [p.stem for p in files]
+    if twins := sorted({p.name for p in files if stems.count(p.stem) > 1}):
+        raise DatasetError(f"{src}: {twins} share a name stem, which names their clips and group: rename one")
+    return files
 
 
 def import_folder(
@@ -123,80 +318,72 @@ def import_folder(
     clip_s: float = DEFAULT_CLIP_S,
     hop_s: float | None = None,
     sample_rate: int = SAMPLE_RATE,
-    channels: tuple[int, ...] | None = None,
+    channels: str | Sequence[int] | None = None,
     target: str | None = None,
     material: str | None = None,
+    on_change: str = "refuse",
     progress: bool = True,
 ) -> ImportSummary:
-    """Import every audio file in ``src`` into the dataset ``out``.
+    """Import every audio file in ``src`` into the dataset ``out`` (or resume that import).
 
     Parameters
     ----------
     labels_csv, pattern
         Exactly one: a CSV with a ``file`` column, or a regular expression over file names; their columns
         (named groups) are described in the module docstring.
+    channels : (left, right), optional
+        The source channels to keep (``"1,0"`` or ``(1, 0)``); default ``(0, 1)``, mono ``(0, 0)``.
     target : str, optional
         ``"COLUMN:UNIT"``: the column holding the regression target and its unit (default ``weight_g``, grams);
         ``dataset.json`` records it as ``target``.
     material : str, optional
         The material of every file whose labels name none.
+    on_change : ``"refuse"`` or ``"reimport"``
+        What a rerun does with sources changed since they were imported (module docstring).
     """
-    src = Path(src)
+    src, out = Path(src), Path(out)
     if (labels_csv is None) == (pattern is None):
         raise ValueError("give exactly one of labels_csv or pattern")
+    if on_change not in ON_CHANGE:
+        raise ValueError(f"on_change must be one of {ON_CHANGE}, got {on_change!r}")
+    n = _seconds("clip_s (--clip-s)", clip_s, sample_rate)
+    hop = n if hop_s is None else _seconds("hop_s (--hop-s)", hop_s, sample_rate)
+    channels = _left_right(channels)
     column, declared = parse_target(target)
-    labels = _labels_from_csv(Path(labels_csv), () if material else ("material",)) if labels_csv else None
-    regex = re.compile(pattern) if pattern else None
-    if regex is not None and material is None and "material" not in regex.groupindex:
-        raise ValueError(f"pattern {pattern!r} has no (?P<material>...) group: add one or give material")
-    files = sorted(p for p in src.iterdir() if p.suffix.lower() in AUDIO_SUFFIXES)
-    if not files:
-        raise DatasetError(f"{src}: no .wav or .flac files")
-    stems = [p.stem for p in files]
-    if twins := sorted({p.name for p in files if stems.count(p.stem) > 1}):
-        raise DatasetError(f"{src}: {twins} share a name stem, which names their clips and group: rename one")
-    hop_s = hop_s or clip_s
-    info = {"backend": "import", "backend_settings": {"source": str(src.resolve()), "clip_s": clip_s, "hop_s": hop_s},
-            "sample_rate": sample_rate, "seed": None, "protocol": "import", "clip_s": clip_s, "materials": []}
+    needed = {}
+    if material is None:
+        needed["material"] = "or give --material"
+    if target is not None:
+        needed[column] = "the --target column"
+    files = _audio_files(src, out)
+    labels = _labels(files, labels_csv, pattern, needed)
+    fields = [_fields(p, labels[p.name], take, column, material) for take, p in enumerate(files)]
+    sources = [_plan(p, f, n, hop, sample_rate, channels)
+               for p, f in zip(tqdm(files, desc="checking", unit="file", disable=not progress), fields, strict=True)]
+    settings = {"source": str(src.resolve()), "clip_s": clip_s, "hop_s": clip_s if hop_s is None else hop_s,
+                "channels": None if channels is None else list(channels), "target_column": column}
+    info = {"backend": "import", "backend_settings": settings, "sample_rate": sample_rate, "seed": None,
+            "protocol": "import", "clip_s": clip_s, "materials": []}
     if declared != GRAMS:
         info["target"] = declared.to_dict()
-    writer = DatasetWriter(out, info, audio_format="flac")
-    n, hop = int(round(clip_s * sample_rate)), int(round(hop_s * sample_rate))
-    clips, tails, tail_samples = 0, 0, 0
-    for take, path in enumerate(tqdm(files, desc="importing", unit="file", disable=not progress)):
-        label = _label(path, labels, regex)
-        try:
-            audio, rate = sf.read(path, dtype="float32", always_2d=True)
-        except (sf.LibsndfileError, RuntimeError) as e:
-            raise DatasetError(f"{path}: unreadable audio ({e})") from None
-        if not np.isfinite(audio).all():
-            raise DatasetError(f"{path}: NaN or inf samples")
-        audio = _to_channels(_to_rate(audio, rate, sample_rate), channels, path)
-        if len(audio) < n:
-            audio = np.pad(audio, ((0, n - len(audio)), (0, 0)))
-        name = label.get("material") or material
-        if not name:
-            raise DatasetError(f"{path}: no material in its labels and no default material given")
-        writer.add_material(name)
-        value = _number(label, column, float, path)
-        file_take = _number(label, "take", int, path)
-        starts = range(0, len(audio) - n + 1, hop)
-        tail = len(audio) - (starts[-1] + n)
-        tails, tail_samples = tails + (tail > 0), tail_samples + tail
-        for k, start in enumerate(starts):
-            clips += 1
-            clip_id = f"{path.stem}_c{k:03d}"
-            if clip_id in writer.done:
-                continue
-            writer.add(
-                audio[start : start + n], sample_rate, clip_id=clip_id, capsule_id=label.get("capsule_id") or name,
-                material=name, weight_g=math.nan if value is None else value,
-                handover=take if file_take is None else file_take, shake_index=k, angle_deg=math.nan,
-                frequency_hz=math.nan, backend="import", group=path.stem, source=path.name, start_sample=start,
-            )
-    return ImportSummary(Path(out), len(files), clips, tails, tail_samples / sample_rate)
+    writer = DatasetWriter(out, info, audio_format="flac", is_planned=_planned({p.stem for p in files}))
+    changes = _changes(writer, sources, column)
+    if changes and on_change == "refuse":
+        raise DatasetError(f"{out}: sources changed since they were imported ({len(changes)}): "
+                           f"{_listed([f'{name} ({what})' for name, what in sorted(changes.items())], '; ')}. Nothing "
+                           "was written: import with --on-change reimport to replace their clips (and remove those of "
+                           "sources gone from SRC), or give a new --out")
+    writer.discard([row.clip_id for row in writer.rows.values() if row.source in changes])
+    for source in sources:
+        writer.add_material(source.fields["material"])
+    written = sum(_write(writer, s, n, sample_rate, channels)
+                  for s in tqdm(sources, desc="importing", unit="file", disable=not progress))
+    return ImportSummary(out, len(files), sum(len(s.starts) for s in sources), sum(s.tail > 0 for s in sources),
+                         sum(s.tail for s in sources) / sample_rate, written, tuple(sorted(changes)),
+                         tuple(sorted(set(labels) - {p.name for p in files})))
 
 
+@refuses_bad_input
 def main(argv: list[str] | None = None) -> ImportSummary:
     parser = argparse.ArgumentParser(
         prog="python -m nico_shake_env.dataset.importer", description=__doc__.split("\n\n", 1)[1],
@@ -214,17 +401,16 @@ def main(argv: list[str] | None = None) -> ImportSummary:
     parser.add_argument("--clip-s", type=float, default=DEFAULT_CLIP_S,
                         help="clip length in seconds (default %(default)s, the paper's)")
     parser.add_argument("--hop-s", type=float, default=None, help="seconds between clip starts (default: --clip-s)")
-    parser.add_argument("--channels", default=None,
+    parser.add_argument("--channels", default=None, metavar="LEFT,RIGHT",
                         help="source channels for left,right, e.g. 1,0 (default: 0,1; mono: 0,0)")
+    parser.add_argument("--on-change", default="refuse", choices=ON_CHANGE,
+                        help="on a rerun, what to do with sources whose audio or labels changed since they were "
+                        "imported, or that are gone: refuse (default), or reimport (replace or remove their clips)")
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
-    channels = tuple(int(c) for c in args.channels.split(",")) if args.channels else None
-    try:
-        summary = import_folder(args.src, args.out, labels_csv=args.labels, pattern=args.pattern, clip_s=args.clip_s,
-                                hop_s=args.hop_s, channels=channels, target=args.target, material=args.material,
-                                progress=not args.no_progress)
-    except (DatasetError, ValueError) as e:
-        raise SystemExit(str(e)) from None
+    summary = import_folder(args.src, args.out, labels_csv=args.labels, pattern=args.pattern, clip_s=args.clip_s,
+                            hop_s=args.hop_s, channels=args.channels, target=args.target, material=args.material,
+                            on_change=args.on_change, progress=not args.no_progress)
     print(summary)
     return summary
 

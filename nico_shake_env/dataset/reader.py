@@ -14,11 +14,11 @@ import soundfile as sf
 from .embeddings_file import cache_files, read_embeddings
 from .format import (
     MANIFEST_COLUMNS,
-    READABLE_VERSIONS,
     ClipRow,
     DatasetError,
     Target,
     audio_present,
+    check_info,
     inside,
     read_info,
     recorded_sim_version,
@@ -66,18 +66,10 @@ class Dataset:
         for path in (info_path, manifest):
             if not path.is_file():
                 raise DatasetError(f"{path}: missing; a dataset folder holds dataset.json, manifest.csv, audio/")
-        self.info = read_info(info_path)
-        version = self.info.get("format_version")
-        if version not in READABLE_VERSIONS:
-            raise DatasetError(f"{info_path}: format_version {version!r}, this code reads {list(READABLE_VERSIONS)}")
+        self.info = check_info(read_info(info_path), where=str(info_path))
+        version = self.info["format_version"]
         self.has_audio = audio_present(self.info)
-        if self.info.get("audio", "present") not in ("present", "absent"):
-            raise DatasetError(f"{info_path}: field 'audio' must be \"present\" or \"absent\", got "
-                               f"{self.info['audio']!r}")
         backend = self.info.get("backend")
-        if backend == "sim" and recorded_sim_version(self.info) is None:
-            raise DatasetError(f"{info_path}: a simulated dataset without backend_settings.sim_version: which "
-                               "simulator made it is unknown; record it again (python -m nico_shake_env.record)")
         self.materials = tuple(self.info.get("materials", ()))
         self.target = Target.of(self.info, where=str(info_path))
         self.sample_rate = self.info.get("sample_rate")
@@ -92,8 +84,11 @@ class Dataset:
         columns = MANIFEST_COLUMNS if version == 2 else V1_COLUMNS
         if missing := [c for c in columns if c not in (reader.fieldnames or ())]:
             raise DatasetError(f"{manifest}: missing columns {missing}")
-        for line, record in enumerate(reader, start=2):
-            self._add(ClipRow.from_csv(record, where=f"{manifest}, row {line}"), line, backend)
+        try:
+            for line, record in enumerate(reader, start=2):
+                self._add(ClipRow.from_csv(record, where=f"{manifest}, row {line}"), line, backend)
+        except csv.Error as e:
+            raise DatasetError(f"{manifest}, row {reader.line_num}: not CSV ({e})") from None
 
     def _add(self, row: ClipRow, line: int, backend: str | None) -> None:
         """Check one parsed row against the set and keep it."""

@@ -12,7 +12,16 @@ from pathlib import Path
 import numpy as np
 import soundfile as sf
 
-from .format import FORMAT_VERSION, MANIFEST_COLUMNS, ClipRow, DatasetError, check_clip_id, read_info, sha256_of
+from .format import (
+    FORMAT_VERSION,
+    MANIFEST_COLUMNS,
+    ClipRow,
+    DatasetError,
+    check_clip_id,
+    check_info,
+    read_info,
+    sha256_of,
+)
 
 __all__ = ["DatasetWriter"]
 
@@ -51,7 +60,8 @@ class DatasetWriter:
             raise ValueError(f"audio_format must be one of {sorted(SUBTYPES)}, got {audio_format!r}")
         self.root = Path(root)
         self.audio_format = audio_format
-        self.info = {"format_version": FORMAT_VERSION, "audio_format": audio_format, "audio": "present", **info}
+        self.info = check_info({"format_version": FORMAT_VERSION, "audio_format": audio_format, "audio": "present",
+                                **info}, where=f"{root}: the dataset's settings")
         self._manifest = self.root / "manifest.csv"
         planned = is_planned or (lambda clip_id: False)
         rows, torn, stale = self._resumable(planned)

@@ -12,7 +12,6 @@ several processes at once (the data plan's, right after recording them).
 
 from __future__ import annotations
 
-import hashlib
 import warnings
 from pathlib import Path
 
@@ -30,11 +29,11 @@ _ON_DISK: dict[Path, int] = {}  # cache file -> how many embeddings it holds (re
 
 
 def weights_key(core) -> str:
-    """The sha256 of a sensing core's weights: cores copied from one checkpoint share their clips' embeddings."""
-    digest = hashlib.sha256()
-    for tensor in core.model.state_dict().values():
-        digest.update(tensor.detach().cpu().numpy().tobytes())
-    return digest.hexdigest()
+    """The sha256 of a sensing core's weights (its checkpoint's ``weights_sha256``): cores copied from one checkpoint
+    share their clips' embeddings."""
+    from classifiers.checkpoint import weights_sha256
+
+    return weights_sha256(core.model.state_dict())
 
 
 def clip_key(dataset: Dataset, clip_id: str) -> str:

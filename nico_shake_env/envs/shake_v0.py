@@ -17,12 +17,15 @@ from gymnasium.utils import EzPickle
 from ..backends import BACKENDS, ReplayBackend, make_backend
 from ..capsules import MATERIALS, get_capsule
 from ..commands import (
+    ANGLE_RANGE_DEG,
+    COUNT_RANGE,
     DEFAULT_ANGLES_DEG,
     DEFAULT_COUNTS,
     DEFAULT_FREQUENCIES_HZ,
     FREQUENCY_RANGE_HZ,
     ShakeCommand,
 )
+from ..dataset import DatasetError
 from ..recording import Recording
 from ..version import check_same_simulator
 from . import embeddings
@@ -135,27 +138,26 @@ class NicoShakeEnv(gym.Env, EzPickle):
                           backend_kwargs)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
-        if shake_budget < 1:
-            raise ValueError(f"shake_budget must be at least 1, got {shake_budget!r}")
-        if not cost_per_second >= 0:  # a negative cost would reward shaking for its own sake
-            raise ValueError(f"cost_per_second must be at least 0, got {cost_per_second!r}")
-        if capsules is not None and len(capsules) == 0:
-            raise ValueError("capsules must name at least one capsule (None: every capsule the backend holds)")
-        self.render_mode = render_mode
-        self.commands = tuple(ShakeCommand(a, f, c) for a, f, c in itertools.product(angles, frequencies, counts))
-        self.movements = tuple(dict.fromkeys((c.angle_deg, c.frequency_hz) for c in self.commands))
-        self.shake_budget = int(shake_budget)
-        self.cost_per_second = float(cost_per_second)
-        self.weight_error_weight = float(weight_error_weight)
-        self.wrong_penalty = float(wrong_penalty)
+        # every argument is checked here, before the sensing core is loaded and the backend is built
+        capsules = _capsule_ids(capsules)
+        grid = (_axis("angles", angles, ANGLE_RANGE_DEG), _axis("frequencies", frequencies, FREQUENCY_RANGE_HZ),
+                _axis("counts", counts, COUNT_RANGE, integer=True))
+        self.shake_budget = _number("shake_budget", shake_budget, 1, integer=True)
+        # negative, these would reward shaking for its own sake, a wrong answer, a wrong weight
+        self.cost_per_second = _number("cost_per_second", cost_per_second, 0.0)
+        self.wrong_penalty = _number("wrong_penalty", wrong_penalty, 0.0)
+        self.weight_error_weight = _number("weight_error_weight", weight_error_weight, 0.0)
         self.noise_range = _noise_range(noise_gain)
+        self.render_mode = render_mode
+        self.commands = tuple(ShakeCommand(a, f, c) for a, f, c in itertools.product(*grid))
+        self.movements = tuple(dict.fromkeys((c.angle_deg, c.frequency_hz) for c in self.commands))
         self.sensing = _make_sensing(sensing)
         self.backend = _make_backend(backend, backend_kwargs, dataset, self.noise_range[1], noise_dir)
         try:
             check_same_simulator((self.sensing.fingerprint or {}).get("sim_version"), self.backend.sim_version,
                                  what=f"the {self.backend.name} backend's audio")
             held = self.backend.capsule_ids
-            ids = tuple(capsules) if capsules is not None else held
+            ids = capsules if capsules is not None else held
             if missing := [c for c in ids if c not in held]:
                 raise ValueError(f"capsules {missing} are not among the {self.backend.name} backend's; it holds "
                                  f"{list(held)}")
@@ -173,9 +175,10 @@ class NicoShakeEnv(gym.Env, EzPickle):
         # shake embeddings of replayed clips by clip key: shared by every env of this process with these weights,
         # and kept beside the replayed dataset for the next process
         self._weights = embeddings.weights_key(self.sensing)
-        self._replayed = ((self.backend.dataset.root, self.backend.dataset.manifest_sha256)
-                          if isinstance(self.backend, ReplayBackend) else None)
-        self._encoded = embeddings.store(self._weights, *(self._replayed or ()))
+        self._replayed = self.backend.dataset if isinstance(self.backend, ReplayBackend) else None
+        self._encoded = embeddings.store(self._weights, self._replayed)
+        if self._replayed is not None and not self._replayed.has_audio:
+            _check_embedded(self._replayed, embeddings.missing(self._weights, self._replayed))
 
     # ---- the action grid ---------------------------------------------------------------------------------
     def decode_action(self, action: int) -> ShakeCommand | None:
@@ -245,7 +248,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
 
     def close(self) -> None:
         if self._replayed is not None:
-            embeddings.save(self._weights, *self._replayed)
+            embeddings.save(self._weights, self._replayed)
         self.backend.close()
 
     def last_recording(self) -> Recording | None:
@@ -327,17 +330,66 @@ def _known_capsule(capsule_id: str):
         return None  # an imported or robot capsule: its true contents are not known here
 
 
+def _number(name: str, value, low: float, high: float = math.inf, *, integer: bool = False) -> float | int:
+    """``value`` as a float (an int with ``integer``) in [low, high]; else a ValueError naming ``name`` and it.
+
+    Bools, strings, nan and inf are refused; numpy numbers are fine."""
+    kind = numbers.Integral if integer else numbers.Real
+    if isinstance(value, kind) and not isinstance(value, bool) and math.isfinite(value) and low <= value <= high:
+        return int(value) if integer else float(value)
+    bounds = f"at least {low:g}" + (f" and at most {high:g}" if high < math.inf else "")
+    raise ValueError(f"{name} must be {bounds}, {'an integer' if integer else 'a finite number'} (not a bool); "
+                     f"got {value!r}")
+
+
+def _numbers(name: str, values, low: float, high: float, *, integer: bool = False) -> tuple:
+    """A sequence (or 1-d array) of numbers, each checked by :func:`_number` as ``name[i]``."""
+    if isinstance(values, np.ndarray):
+        values = values.tolist()  # 0-d: a scalar, refused below; 2-d: rows, refused by _number
+    if isinstance(values, str) or not isinstance(values, Sequence):
+        raise ValueError(f"{name} must be a sequence of numbers, got {values!r}")
+    return tuple(_number(f"{name}[{i}]", v, low, high, integer=integer) for i, v in enumerate(values))
+
+
+def _repeated(items: Sequence) -> list:
+    """The items of ``items`` that it holds more than once, each once, in order."""
+    return list(dict.fromkeys(x for i, x in enumerate(items) if x in items[:i]))
+
+
+def _axis(name: str, values, bounds: tuple[float, float], *, integer: bool = False) -> tuple:
+    """One axis of the action grid (``angles``, ``frequencies``, ``counts``): distinct numbers in ``bounds``."""
+    axis = _numbers(name, values, *bounds, integer=integer)
+    if not axis:
+        raise ValueError(f"{name} must hold at least one value, got {values!r}")
+    if twice := _repeated(axis):
+        raise ValueError(f"{name} must not hold a value twice: {twice} repeated in {values!r}")
+    return axis
+
+
+def _capsule_ids(capsules: Sequence[str] | None) -> tuple[str, ...] | None:
+    """``capsules`` as a tuple: at least one id, none twice (``None``: every capsule the backend holds)."""
+    if capsules is None:
+        return None
+    if isinstance(capsules, str):
+        raise ValueError(f"capsules must be a sequence of capsule ids, not one string: got {capsules!r}")
+    ids = tuple(capsules)
+    if not ids:
+        raise ValueError("capsules must name at least one capsule (None: every capsule the backend holds)")
+    if twice := _repeated(ids):
+        raise ValueError(f"capsules must not name a capsule twice: {twice} repeated in {list(ids)}")
+    return ids
+
+
 def _noise_range(noise_gain) -> tuple[float, float]:
     """``g`` or ``(low, high)`` as ``(low, high)``, each in [0, 1]."""
-    if isinstance(noise_gain, numbers.Real):
-        low = high = float(noise_gain)
-    elif not isinstance(noise_gain, str) and np.ndim(noise_gain) == 1 and len(noise_gain) == 2:
-        low, high = (float(g) for g in noise_gain)
-    else:
-        raise ValueError(f"noise_gain must be a gain or a (low, high) pair, got {noise_gain!r}")
-    if not 0.0 <= low <= high <= 1.0:
-        raise ValueError(f"noise_gain must satisfy 0 <= low <= high <= 1, got {noise_gain!r}")
-    return low, high
+    if isinstance(noise_gain, numbers.Number):
+        gain = _number("noise_gain", noise_gain, 0.0, 1.0)
+        return gain, gain
+    gains = _numbers("noise_gain", noise_gain, 0.0, 1.0)
+    if len(gains) != 2 or gains[0] > gains[1]:
+        raise ValueError(f"noise_gain must be a gain or a (low, high) pair with 0 <= low <= high <= 1, "
+                         f"got {noise_gain!r}")
+    return gains
 
 
 def _make_backend(name, backend_kwargs, dataset, noise_gain, noise_dir):
@@ -370,3 +422,12 @@ def _make_sensing(sensing):
         raise ValueError(f"sensing core {sensing!r} has labels {list(core.labels)}; NicoShake observes the ten "
                          f"materials {list(MATERIALS)} in that order: train it on simulated or robot data of them")
     return core
+
+
+def _check_embedded(dataset, missing: list[int]) -> None:
+    """Refuse to replay a dataset without audio whose embeddings of this core's clips are not all there."""
+    if missing:
+        command = dataset.info.get("record_command", "python -m nico_shake_env.record ...")
+        raise DatasetError(f"{dataset.where(missing[0])} and {len(missing) - 1} more clips: this dataset holds "
+                           "shake embeddings of another sensing core and no audio; replay it with the core it was "
+                           f"made for, or record its audio with `{command}`")

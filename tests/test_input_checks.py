@@ -1,0 +1,257 @@
+"""Bad input is refused with an error naming it: the env's arguments, and sensing checkpoints that are damaged or
+not checkpoints at all."""
+
+from __future__ import annotations
+
+import copy
+import math
+import warnings
+
+import numpy as np
+import pytest
+import torch
+
+from classifiers import SensingCore
+from classifiers import sensing as sensing_mod
+from classifiers.checkpoint import (
+    CheckpointError,
+    CheckpointNotFoundError,
+    add_weights_sha256,
+    load_checkpoint,
+    weights_sha256,
+)
+from nico_shake_env.envs import NicoShakeEnv, embeddings, shake_v0
+
+NAN, INF = math.nan, math.inf
+
+# ---- the env's arguments ---------------------------------------------------------------------------------
+
+# (argument, value, what the message must name besides the argument: the value's repr unless given)
+BAD_ARGUMENTS = [
+    ("wrong_penalty", -1.0, None),  # a wrong answer rewarded as a right one
+    ("wrong_penalty", NAN, None),
+    ("wrong_penalty", True, None),
+    ("weight_error_weight", -0.5, None),
+    ("weight_error_weight", NAN, None),
+    ("cost_per_second", INF, None),
+    ("cost_per_second", -1.0, None),
+    ("cost_per_second", False, None),
+    ("shake_budget", 2.5, None),
+    ("shake_budget", True, None),
+    ("shake_budget", 0, None),
+    ("shake_budget", np.int64(0), None),
+    ("capsules", ("rice-1", "sand-3", "rice-1"), "['rice-1']"),
+    ("capsules", "rice-1", None),
+    ("angles", (0.0, 45.0, 0), "[0.0]"),
+    ("angles", (0.0, NAN), "nan"),
+    ("angles", (0.0, 120.0), "120.0"),
+    ("angles", 45.0, None),
+    ("frequencies", (1.0, INF), "inf"),
+    ("frequencies", (1.0, 1.0), "[1.0]"),
+    ("counts", (1, 1.5), "1.5"),
+    ("counts", (0, 1), "0"),
+    ("counts", (True,), "True"),
+    ("counts", (1, 2, 1), "[1]"),
+    ("counts", (), None),
+    ("noise_gain", True, None),
+    ("noise_gain", NAN, None),
+    ("noise_gain", (0.0, NAN), "nan"),
+    ("noise_gain", (0.2, 0.1), None),
+]
+
+
+class _Built(Exception):
+    """Raised where the env would load its sensing core or build its backend: every check has passed."""
+
+
+@pytest.fixture
+def no_build(monkeypatch):
+    def refuse(*args, **kwargs):
+        raise _Built
+
+    monkeypatch.setattr(shake_v0, "_make_sensing", refuse)
+    monkeypatch.setattr(shake_v0, "_make_backend", refuse)
+
+
+@pytest.mark.parametrize(("argument", "value", "named"), BAD_ARGUMENTS,
+                         ids=[f"{a}={v!r}" for a, v, _ in BAD_ARGUMENTS])
+def test_a_bad_env_argument_is_refused_before_anything_is_built(no_build, argument, value, named):
+    with pytest.raises(ValueError) as err:
+        NicoShakeEnv(backend="sim", **{argument: value})
+    message = str(err.value)
+    assert argument in message
+    assert (repr(value) if named is None else named) in message
+
+
+def test_numpy_numbers_are_good_env_arguments(no_build):
+    with pytest.raises(_Built):
+        NicoShakeEnv(backend="sim", shake_budget=np.int64(3), cost_per_second=np.float32(0.1), wrong_penalty=0,
+                     weight_error_weight=np.float64(0.2), angles=np.array([0.0, 90.0]), counts=(np.int32(1), 2),
+                     noise_gain=(0.1, 0.1))
+
+
+# ---- checkpoints -----------------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def shipped() -> dict:
+    """The shipped checkpoint's payload, as saved."""
+    return torch.load(sensing_mod.DEFAULT_CHECKPOINT, map_location="cpu", weights_only=True)
+
+
+def _invert_4kib(payload: dict) -> dict:
+    """4 KiB of the weights of the largest tensor inverted, the saved hash kept."""
+    tensor = max(payload["state_dict"].values(), key=lambda t: t.numel())
+    raw = tensor.numpy().view(np.uint8).reshape(-1)
+    np.invert(raw[:4096], out=raw[:4096])
+    return payload
+
+
+def _all_nan(payload: dict) -> dict:
+    """Every float weight nan, the hash made again to fit (so only the finite check can tell)."""
+    for tensor in payload["state_dict"].values():
+        tensor.fill_(NAN)
+    payload["weights_sha256"] = weights_sha256(payload["state_dict"])
+    return payload
+
+
+def _one_inf(payload: dict) -> dict:
+    payload["state_dict"]["heads.material.bias"][3] = INF
+    payload["weights_sha256"] = weights_sha256(payload["state_dict"])
+    return payload
+
+
+def _without(key: str):
+    def drop(payload: dict) -> dict:
+        del payload[key]
+        return payload
+
+    return drop
+
+
+def _with(key: str, value):
+    def put(payload: dict) -> dict:
+        payload[key] = value
+        return payload
+
+    return put
+
+
+def _a_string_for_a_tensor(payload: dict) -> dict:
+    payload["state_dict"]["project.bias"] = "zeros"
+    return payload
+
+
+# (how the payload is spoilt, what the message must name besides the file)
+BAD_PAYLOADS = {
+    "weights-inverted-4kib": (_invert_4kib, "damaged"),
+    "all-nan-weights": (_all_nan, "norm.mean"),
+    "one-inf-weight": (_one_inf, "heads.material.bias"),
+    "no-state_dict": (_without("state_dict"), "'state_dict'"),
+    "no-labels": (_without("labels"), "'labels'"),
+    "state_dict-a-list": (_with("state_dict", []), "'state_dict'"),
+    "labels-a-string": (_with("labels", "coins"), "'labels'"),
+    "hash-a-number": (_with("weights_sha256", 7), "'weights_sha256'"),
+    "a-string-for-a-tensor": (_a_string_for_a_tensor, "'project.bias'"),
+    "other-format": (_with("format", 2), "format"),
+    "features-unknown": (_with("features", {"sample_rate": 48_000, "loudness": 1}), "'features'"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_PAYLOADS))
+def test_a_spoilt_checkpoint_is_refused_naming_the_file_and_key(shipped, tmp_path, case):
+    spoil, named = BAD_PAYLOADS[case]
+    path = tmp_path / f"{case}.pt"
+    torch.save(spoil(copy.deepcopy(shipped)), path)
+    with pytest.raises(CheckpointError) as err:
+        load_checkpoint(path)
+    assert str(path) in str(err.value) and named in str(err.value)
+
+
+def _truncated(path, data: bytes) -> None:
+    path.write_bytes(data[: len(data) // 2])
+
+
+def _empty(path, data: bytes) -> None:
+    path.write_bytes(b"")
+
+
+def _random_bytes(path, data: bytes) -> None:
+    path.write_bytes(np.random.default_rng(0).bytes(len(data)))
+
+
+def _a_list(path, data: bytes) -> None:
+    torch.save([torch.zeros(3)], path)
+
+
+def _not_plain_data(path, data: bytes) -> None:  # weights_only refuses to unpickle a Path
+    from pathlib import Path
+
+    torch.save({"format": 1, "where": Path("somewhere")}, path)
+
+
+def _file_data_inverted(path, data: bytes) -> None:
+    """4 KiB of a tensor's bytes inverted in the file itself (the zip's CRC or the weights' hash must tell)."""
+    weights = torch.load(sensing_mod.DEFAULT_CHECKPOINT, weights_only=True)["state_dict"]["encoder.weight_hh_l0"]
+    at = data.index(weights.numpy().tobytes()[:64])
+    raw = bytearray(data)
+    raw[at:at + 4096] = bytes(255 - b for b in raw[at:at + 4096])
+    path.write_bytes(bytes(raw))
+
+
+BAD_FILES = {"truncated": _truncated, "empty": _empty, "random-bytes": _random_bytes, "a-torch-saved-list": _a_list,
+             "weights_only-refusal": _not_plain_data, "file-data-inverted-4kib": _file_data_inverted}
+
+
+@pytest.mark.parametrize("case", list(BAD_FILES))
+def test_a_file_that_is_no_checkpoint_is_refused_naming_it(tmp_path, case):
+    path = tmp_path / f"{case}.pt"
+    BAD_FILES[case](path, sensing_mod.DEFAULT_CHECKPOINT.read_bytes())
+    with pytest.raises(CheckpointError) as err:
+        SensingCore.load(path)
+    assert str(path) in str(err.value)
+
+
+@pytest.mark.parametrize("where", ["missing.pt", "."])
+def test_no_checkpoint_file_is_a_checkpoint_error_and_a_file_not_found_error(tmp_path, where):
+    path = tmp_path / where
+    for load in (load_checkpoint, SensingCore.load):
+        with pytest.raises(CheckpointNotFoundError) as err:
+            load(path)
+        assert isinstance(err.value, FileNotFoundError) and str(path) in str(err.value)
+
+
+def test_weights_that_do_not_fit_the_network_are_refused_naming_the_file(shipped, tmp_path):
+    payload = copy.deepcopy(shipped)
+    del payload["state_dict"]["heads.weight.bias"]
+    payload["weights_sha256"] = weights_sha256(payload["state_dict"])
+    torch.save(payload, tmp_path / "short.pt")
+    with pytest.raises(CheckpointError, match="heads.weight.bias") as err:
+        SensingCore.load(tmp_path / "short.pt")
+    assert str(tmp_path / "short.pt") in str(err.value)
+
+
+def test_a_checkpoint_saved_without_the_hash_loads_with_a_warning_until_it_is_added(shipped, tmp_path):
+    path = tmp_path / "old.pt"
+    torch.save(_without("weights_sha256")(copy.deepcopy(shipped)), path)
+    with pytest.warns(UserWarning, match="add_weights_sha256") as caught:
+        load_checkpoint(path)
+    assert str(path) in str(caught[0].message)
+    add_weights_sha256(path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        payload = load_checkpoint(path)
+    assert payload["weights_sha256"] == shipped["weights_sha256"]
+    assert all(torch.equal(payload["state_dict"][k], v) for k, v in shipped["state_dict"].items())
+
+
+def test_the_shipped_checkpoint_loads_and_its_hash_is_its_weights_key(shipped):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        core = SensingCore.load_default()
+    assert shipped["weights_sha256"] == weights_sha256(shipped["state_dict"]) == embeddings.weights_key(core)
+
+
+def test_a_saved_checkpoint_carries_its_weights_hash(shipped, tmp_path):
+    core = SensingCore.load_default()
+    payload = load_checkpoint(core.save(tmp_path / "again.pt"))
+    assert payload["weights_sha256"] == shipped["weights_sha256"]
