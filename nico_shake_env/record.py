@@ -117,6 +117,11 @@ def record(
     with one worker nothing more is simulated, and a later call resumes the rest.
     """
     global _BACKEND
+    for name, value, least in (("shakes", shakes, 1), ("handovers", handovers, 1), ("seed", seed, 0),
+                               ("workers", workers, 1)):
+        if not (value is None and name == "shakes") and not (
+                isinstance(value, int | np.integer) and not isinstance(value, bool) and value >= least):
+            raise ValueError(f"{name} must be an integer >= {least}, got {value!r}")
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
     if backend == "nico" and (workers > 1 or executor != "local"):
