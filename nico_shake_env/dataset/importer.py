@@ -15,7 +15,7 @@ names (``--pattern``) whose named groups are the same columns:
   (without --target): unknown;
 - ``take``: an integer >= 0, the take (recording session) a file belongs to, stored as the manifest's
   ``handover``, what ``classifiers.paper --split take`` holds out; absent: each file its own take, numbered in
-  file-name order;
+  file-name order (so adding or removing a file renumbers the files after it: a rerun counts that as a change);
 - ``capsule_id``: the container, default the material.
 
 Everything is checked before the first clip is written: every file needs labels (labels for files not in SRC
@@ -24,7 +24,8 @@ inf and no sample beyond full scale (|x| > 1; only the small overshoot that resa
 
 Running the import again resumes it. Each clip records the sha256 of its source; a source whose audio or labels
 differ from what its clips hold, or that is gone from SRC, is changed: the import refuses, naming them, unless
-``--on-change reimport`` replaces their clips (a gone source's are removed). Other ``--clip-s``, ``--hop-s``,
+``--on-change reimport`` replaces their clips (a gone source's are removed; the label list in ``dataset.json``
+keeps its materials, it only grows). Other ``--clip-s``, ``--hop-s``,
 ``--channels`` or ``--target`` (or another SRC folder) make another dataset: give a new ``--out``.
 """
 
@@ -37,7 +38,7 @@ import io
 import math
 import numbers
 import re
-from collections.abc import Callable, Collection, Sequence
+from collections.abc import Callable, Collection, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -48,7 +49,7 @@ from tqdm import tqdm
 from ..audio.resample import resample
 from ..cli import refuses_bad_input
 from ..recording import SAMPLE_RATE
-from .format import GRAMS, DatasetError, Target
+from .format import GRAMS, ClipRow, DatasetError, Target
 from .writer import DatasetWriter
 
 __all__ = ["ON_CHANGE", "ImportSummary", "import_folder", "main", "parse_target"]
@@ -259,13 +260,13 @@ def _write(writer: DatasetWriter, source: _Source, n: int, sample_rate: int, cha
 
 
 # ---- a rerun ---------------------------------------------------------------------------------------------------
-def _changes(writer: DatasetWriter, sources: list[_Source], column: str) -> dict[str, str]:
+def _changes(rows: Iterable[ClipRow], sources: list[_Source], column: str) -> dict[str, str]:
     """The sources whose clips in the dataset hold other audio or labels than this import would write, or that
     are gone from SRC: their name -> what changed."""
     planned = {s.path.name: s.fields for s in sources}
     labels = {"material": "material", "weight_g": column, "handover": "take", "capsule_id": "capsule_id"}
     changes = {}
-    for row in writer.rows.values():
+    for row in rows:
         if row.source in changes:
             continue
         fields = planned.get(row.source)
@@ -294,7 +295,15 @@ def _planned(stems: set[str]) -> Callable[[str], bool]:
     return lambda clip_id: (m := _CLIP_ID.fullmatch(clip_id)) is not None and m[1] in stems
 
 
+def _info(settings: dict, sample_rate: int, target: Target) -> dict:
+    """The ``dataset.json`` of an import with these ``backend_settings`` (what a resume must repeat)."""
+    info = {"backend": "import", "backend_settings": settings, "sample_rate": sample_rate, "seed": None,
+            "protocol": "import", "clip_s": settings["clip_s"], "materials": []}
+    return info if target == GRAMS else {**info, "target": target.to_dict()}
+
+
 def _audio_files(src: Path, out: Path) -> list[Path]:
+    """The audio files of SRC, sorted; refused unless SRC is a folder of some, other than ``out``."""
     if not src.is_dir():
         raise DatasetError(f"{src}: {'not a folder' if src.exists() else 'no such folder'}; SRC is the folder of "
                            ".wav/.flac files to import")
@@ -350,9 +359,7 @@ def import_folder(
     hop = n if hop_s is None else _seconds("hop_s (--hop-s)", hop_s, sample_rate)
     channels = _left_right(channels)
     column, declared = parse_target(target)
-    needed = {}
-    if material is None:
-        needed["material"] = "or give --material"
+    needed = {"material": "or give --material"} if material is None else {}
     if target is not None:
         needed[column] = "the --target column"
     files = _audio_files(src, out)
@@ -362,20 +369,21 @@ def import_folder(
                for p, f in zip(tqdm(files, desc="checking", unit="file", disable=not progress), fields, strict=True)]
     settings = {"source": str(src.resolve()), "clip_s": clip_s, "hop_s": clip_s if hop_s is None else hop_s,
                 "channels": None if channels is None else list(channels), "target_column": column}
-    info = {"backend": "import", "backend_settings": settings, "sample_rate": sample_rate, "seed": None,
-            "protocol": "import", "clip_s": clip_s, "materials": []}
-    if declared != GRAMS:
-        info["target"] = declared.to_dict()
-    writer = DatasetWriter(out, info, audio_format="flac", is_planned=_planned({p.stem for p in files}))
-    changes = _changes(writer, sources, column)
+    opening = {"root": out, "info": _info(settings, sample_rate, declared), "audio_format": "flac",
+               "is_planned": _planned({p.stem for p in files})}
+    changes = _changes(DatasetWriter.existing(**opening), sources, column)
     if changes and on_change == "refuse":
         raise DatasetError(f"{out}: sources changed since they were imported ({len(changes)}): "
                            f"{_listed([f'{name} ({what})' for name, what in sorted(changes.items())], '; ')}. Nothing "
                            "was written: import with --on-change reimport to replace their clips (and remove those of "
                            "sources gone from SRC), or give a new --out")
+    writer = DatasetWriter(**opening)
     writer.discard([row.clip_id for row in writer.rows.values() if row.source in changes])
-    for source in sources:
-        writer.add_material(source.fields["material"])
+    materials = list(dict.fromkeys(source.fields["material"] for source in sources))
+    if changes:
+        writer.set_materials(materials)  # as a fresh import of the sources would list them
+    for material in materials:
+        writer.add_material(material)
     written = sum(_write(writer, s, n, sample_rate, channels)
                   for s in tqdm(sources, desc="importing", unit="file", disable=not progress))
     return ImportSummary(out, len(files), sum(len(s.starts) for s in sources), sum(s.tail > 0 for s in sources),

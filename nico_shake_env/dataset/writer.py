@@ -56,15 +56,8 @@ class DatasetWriter:
 
     def __init__(self, root: str | Path, info: dict, *, audio_format: str = "flac",
                  is_planned: Callable[[str], bool] | None = None) -> None:
-        if audio_format not in SUBTYPES:
-            raise ValueError(f"audio_format must be one of {sorted(SUBTYPES)}, got {audio_format!r}")
-        self.root = Path(root)
-        self.audio_format = audio_format
-        self.info = check_info({"format_version": FORMAT_VERSION, "audio_format": audio_format, "audio": "present",
-                                **info}, where=f"{root}: the dataset's settings")
-        self._manifest = self.root / "manifest.csv"
-        planned = is_planned or (lambda clip_id: False)
-        rows, torn, stale = self._resumable(planned)
+        self._settle(root, info, audio_format)
+        rows, torn, stale = self._resumable(is_planned or (lambda clip_id: False))
         # from here on the folder is known to be ours (or empty): write
         self.root.mkdir(parents=True, exist_ok=True)
         self._write_info()
@@ -74,6 +67,24 @@ class DatasetWriter:
         for path in stale:
             path.unlink()
         self.rows: dict[str, ClipRow] = {row.clip_id: row for row in rows}
+
+    @classmethod
+    def existing(cls, root: str | Path, info: dict, *, audio_format: str = "flac",
+                 is_planned: Callable[[str], bool] | None = None) -> list[ClipRow]:
+        """The rows a writer opened with these arguments would keep, checked as it checks them (the same
+        refusals), with nothing written or removed: what a caller compares with its plan before writing."""
+        probe = cls.__new__(cls)
+        probe._settle(root, info, audio_format)
+        return probe._resumable(is_planned or (lambda clip_id: False))[0]
+
+    def _settle(self, root: str | Path, info: dict, audio_format: str) -> None:
+        if audio_format not in SUBTYPES:
+            raise ValueError(f"audio_format must be one of {sorted(SUBTYPES)}, got {audio_format!r}")
+        self.root = Path(root)
+        self.audio_format = audio_format
+        self.info = check_info({"format_version": FORMAT_VERSION, "audio_format": audio_format, "audio": "present",
+                                **info}, where=f"{root}: the dataset's settings")
+        self._manifest = self.root / "manifest.csv"
 
     @property
     def done(self):
@@ -178,6 +189,13 @@ class DatasetWriter:
         if material not in materials:
             self.info["materials"] = materials + [material]
             self._write_info()
+
+    def set_materials(self, materials: list[str]) -> None:
+        """Replace the label list (an import whose labels changed); every clip's material must be in it."""
+        if missing := sorted({row.material for row in self.rows.values()} - set(materials)):
+            raise DatasetError(f"{self.root}: materials {missing} of written clips are not in {materials}")
+        self.info["materials"] = list(materials)
+        self._write_info()
 
     def discard(self, clip_ids: Iterable[str]) -> None:
         """Remove clips this writer's dataset holds (their rows, then their files), e.g. to import a changed
