@@ -1,6 +1,7 @@
 """Train a shaking policy on NicoShake-v0: ``python train_agent.py --help``."""
 
 from jobs.train import main
+from nico_shake_env.cli import refuses_bad_input
 
 if __name__ == "__main__":
-    main()
+    refuses_bad_input(main)()

@@ -246,7 +246,7 @@ def _replay_env(data: Path, **kwargs):
 
     env = gym.make(kwargs.pop("env_id", "nico_shake_env:NicoShake-v0"), backend="replay", dataset=str(data), **kwargs)
     if not isinstance(env.unwrapped.backend, ReplayBackend):
-        raise SystemExit(f"the benchmark replays a dataset; this env's backend is {env.unwrapped.backend.name!r}")
+        raise ValueError(f"the benchmark replays a dataset; this env's backend is {env.unwrapped.backend.name!r}")
     return env
 
 
@@ -256,12 +256,10 @@ def _plan(env, episodes: int, seed: int) -> list[tuple[str, int, int]]:
     return schedule(env.unwrapped.capsule_ids, episodes, seed=seed, handovers=env.unwrapped.backend.handovers)
 
 
-def _learned(env, models: dict[str, Path]) -> list[LearnedPolicy]:
-    """The policies of ``models`` ({name: model.zip}), each checked against ``env``'s spaces."""
-    policies = [LearnedPolicy(path, name=name) for name, path in models.items()]
-    for policy in policies:
-        policy.check_spaces(env)
-    return policies
+def _learned(env, models: dict[str, Path], trust: bool = False) -> list[LearnedPolicy]:
+    """The policies of ``models`` ({name: model.zip}), each checked against ``env``'s spaces before its weights are
+    read; ``trust``: loaded the SB3 way, which runs the code the files hold (:class:`~policies.LearnedPolicy`)."""
+    return [LearnedPolicy(path, name=name, env=env, trust=trust) for name, path in models.items()]
 
 
 def _check_benchmark_data(env, data: Path, agent_data: Path) -> None:
@@ -269,14 +267,14 @@ def _check_benchmark_data(env, data: Path, agent_data: Path) -> None:
     backend = env.unwrapped.backend
     fresh = backend.repetitions()
     if fresh < env.unwrapped.shake_budget:
-        raise SystemExit(f"{data} holds only {fresh} clips of some hand-over's movement, fewer than the shake budget "
+        raise ValueError(f"{data} holds only {fresh} clips of some hand-over's movement, fewer than the shake budget "
                          f"({env.unwrapped.shake_budget}): a fixed policy would hear clips twice; record more shakes "
                          "per hand-over")
     sha = backend.dataset.manifest_sha256
     if (env.unwrapped.sensing.fingerprint or {}).get("data_sha256") == sha:
-        raise SystemExit(f"{data} is the dataset the sensing core was trained on: benchmark on other clips")
+        raise ValueError(f"{data} is the dataset the sensing core was trained on: benchmark on other clips")
     if Path(agent_data).resolve() == Path(data).resolve():
-        raise SystemExit(f"{data} is the agent's training data: benchmark on other clips")
+        raise ValueError(f"{data} is the agent's training data: benchmark on other clips")
 
 
 def choose_rules(agent_data: Path, task: dict, *, noise_gain: float = 0.0, capsules=None, episodes: int = 4,
@@ -337,27 +335,28 @@ def fill_oracle(runs: dict[str, list[Episode]], best_rule: dict) -> dict:
 
 
 def learned_rows(data: Path, task: dict, models: dict[str, Path], *, noise_gain: float = 0.0, capsules=None,
-                 episodes: int = 4, seed: int = 1) -> dict[str, dict]:
+                 episodes: int = 4, seed: int = 1, trust: bool = False) -> dict[str, dict]:
     """Each model of ``models`` alone on every hand-over of ``data``, ``episodes`` times (with ``seed``, the
     episodes :func:`choose_rules` plays on the agent's data): the agents on their own training data (how much of
-    what they learnt holds on grasps they never heard), or on validation data (the search). Rows by name."""
+    what they learnt holds on grasps they never heard), or on validation data (the search). Rows by name; ``trust``
+    as :func:`_learned` takes it."""
     env = _replay_env(data, noise_gain=noise_gain, capsules=capsules, **task)
     plan = _plan(env, episodes, seed)
-    rows = {p.name: summarise(p, rollout(p, env, plan)) for p in _learned(env, models)}
+    rows = {p.name: summarise(p, rollout(p, env, plan)) for p in _learned(env, models, trust)}
     env.close()
     return rows
 
 
 def measure(data: Path, agent_data: Path, task: dict, confusions: dict, best_rule: dict, models: dict[str, Path], *,
-            noise_gain: float = 0.0, capsules=None, episodes: int = 4, seed: int = 0):
+            noise_gain: float = 0.0, capsules=None, episodes: int = 4, seed: int = 0, trust: bool = False):
     """On the benchmark data: every rule (the rule per fill heard with ``best_rule``'s choice) and every model of
-    ``models`` ({name: model.zip}) on the same episodes.
+    ``models`` ({name: model.zip}, loaded with ``trust`` as :func:`_learned` takes it) on the same episodes.
 
     Returns (rows by name, episodes by name, the plan of (capsule, hand-over, seed))."""
     env = _replay_env(data, noise_gain=noise_gain, capsules=capsules, **task)
     _check_benchmark_data(env, data, agent_data)
     plan = _plan(env, episodes, seed)
-    policies = rules(env, confusions, best_rule) + _learned(env, models)
+    policies = rules(env, confusions, best_rule) + _learned(env, models, trust)
     rows, runs = play(env, policies, plan)
     env.close()
     return rows, runs, plan
@@ -396,6 +395,9 @@ def main(argv: list[str] | None = None) -> dict:
 
     parser = argparse.ArgumentParser(prog="evaluate.py", description=__doc__.splitlines()[0])
     parser.add_argument("--model", type=Path, default=None, help="a train_agent.py model.zip (optional)")
+    parser.add_argument("--trust-pickles", action="store_true",
+                        help="load the model zip and vecnormalize.pkl the Stable-Baselines3 way, which RUNS CODE "
+                             "from the files: only for files you trust (default: loaded without running any)")
     parser.add_argument("--out", type=Path, default=Path("runs/benchmark"))
     parser.add_argument("--dataset", type=Path, default=None,
                         help="benchmark data (default: the plan's benchmark under --data-root, recorded if missing)")
@@ -420,7 +422,7 @@ def main(argv: list[str] | None = None) -> dict:
         common = {"noise_gain": gain, "capsules": capsules, "episodes": args.episodes_per_handover}
         confusions, best_rule = choose_rules(agent_data, task, seed=args.seed + 1, **common)
         rows, runs, plan = measure(data, agent_data, task, confusions, best_rule, models, seed=args.seed,
-                                   **common)
+                                   trust=args.trust_pickles, **common)
         result, runs = report(rows, runs, plan, best_rule, learned="learned" if models else None, noise_gain=gain,
                               env_kwargs=task)  # the agent's rules every policy played by (its config.json)
         write(result, runs, confusions, args.out if gain == 0 else args.out / f"g{gain:g}")

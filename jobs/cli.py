@@ -13,7 +13,7 @@ def parse_pairs(items: list[str]) -> dict:
     for item in items:
         key, sep, value = item.partition("=")
         if not sep:
-            raise SystemExit(f"--env-kwargs and --hyperparams take key=value pairs, got {item!r}")
+            raise ValueError(f"--env-kwargs and --hyperparams take key=value pairs, got {item!r}")
         try:
             out[key] = ast.literal_eval(value)
         except (ValueError, SyntaxError):

@@ -68,8 +68,10 @@ def train(
     out.mkdir(parents=True, exist_ok=True)
     conf = conf if conf is not None else conf_file(algo)
     params = {**read_hyperparams(conf, env_id), **(hyperparams or {})}
-    kwargs_of_algo = algo_kwargs(algo, params)  # an unknown hyperparameter fails now, before any data is recorded
-    wrapper = env_wrapper(params)  # as rl-zoo3 does, on the training and the evaluation env alike
+    where = f"{conf or 'no conf file'}, {env_id}" + (f" with overrides of {sorted(hyperparams)}" if hyperparams else "")
+    kwargs_of_algo = algo_kwargs(algo, params, where)  # an unknown hyperparameter fails now, before data are recorded
+    wrapper = env_wrapper(params, where)  # as rl-zoo3 does, on the training and the evaluation env alike
+    normalize = normalize_kwargs(params, where)
     yml_kwargs = params.pop("env_kwargs", None) or {}
     kwargs = {**yml_kwargs, **(env_kwargs or {}), "backend": backend}
     meanwhile = nullcontext()
@@ -94,7 +96,6 @@ def train(
     policy = "MlpLstmPolicy" if algo == "recurrent-ppo" else params.get("policy", "MlpPolicy")
     vec_cls = SubprocVecEnv if backend == "sim" else DummyVecEnv  # sim is slow: one process per env
     env = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=kwargs, vec_env_cls=vec_cls, wrapper_class=wrapper)
-    normalize = normalize_kwargs(params)
     if normalize is not None:
         env = VecNormalize(env, gamma=params.get("gamma", 0.99), **normalize)
     model = algo_class(algo)(policy, env, seed=seed, device="cpu",

@@ -2,16 +2,21 @@
 
 from __future__ import annotations
 
+import ast
+import importlib
 import inspect
 from pathlib import Path
 
 import yaml
 
-__all__ = ["ENV_ID", "ZOO_KEYS", "algo_kwargs", "conf_file", "env_wrapper", "normalize_kwargs", "read_hyperparams"]
+__all__ = ["CLASSES", "ENV_ID", "WRAPPER_PACKAGES", "ZOO_KEYS", "algo_kwargs", "conf_file", "env_wrapper",
+           "normalize_kwargs", "parse_expression", "read_hyperparams"]
 
 ENV_ID = "NicoShake-v1"  # the env the main job trains
 # rl-zoo3's keys, not the algorithm's
 ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "env_kwargs", "normalize", "env_wrapper")
+CLASSES = ("ReLU", "Tanh", "ELU", "LeakyReLU", "SiLU", "GELU")  # of torch.nn, spelled nn.X, th.nn.X or torch.nn.X
+WRAPPER_PACKAGES = ("gymnasium", "stable_baselines3", "sb3_contrib", "nico_shake_env")  # where env_wrapper's come from
 
 
 def conf_file(algo: str, folder: str | Path = "hyperparams") -> Path | None:
@@ -42,14 +47,55 @@ def _schedule(value):
     return value
 
 
-def _expression(value):
-    """rl-zoo3 writes dicts as Python expressions (``"dict(net_arch=[64])"``): evaluated with dict() only."""
-    return eval(value, {"__builtins__": {}, "dict": dict}) if isinstance(value, str) else value
+class _NotAllowed(Exception):
+    """An expression that is not a literal, ``dict(...)`` or a class of :data:`CLASSES`."""
 
 
-def algo_kwargs(algo: str, params: dict) -> dict:
-    """The keyword arguments of ``algo`` (see ``policies.ALGOS``) from rl-zoo3 hyperparameters; a key it does not
-    take is an error."""
+def parse_expression(value, where: str, key: str):
+    """rl-zoo3 writes dicts as Python expressions (``"dict(net_arch=[64], activation_fn=nn.ReLU)"``): parsed, never
+    evaluated, into literals, ``dict(key=...)`` and the classes of :data:`CLASSES`; a value not a string as it is.
+    ``where`` (the file and env id) and ``key`` name it in the error."""
+    if not isinstance(value, str):
+        return value
+    try:
+        return _parsed(ast.parse(value.strip(), mode="eval").body)
+    except SyntaxError:
+        raise ValueError(f"{where}: key {key!r}: {value!r} is not a Python expression") from None
+    except _NotAllowed as exc:
+        raise ValueError(f"{where}: key {key!r}: {exc} is not allowed; allowed: literals, dict(...), "
+                         f"{', '.join(f'nn.{c}' for c in CLASSES)} (also as th.nn.X, torch.nn.X)") from None
+
+
+def _parsed(node: ast.expr):
+    """The value ``node`` writes, or :class:`_NotAllowed` naming what it may not write."""
+    match node:
+        case ast.Constant(value=None | int() | float() | str() as value):
+            return value
+        case ast.UnaryOp(op=ast.USub() | ast.UAdd(), operand=ast.Constant(value=int() | float() as value)):
+            return -value if isinstance(node.op, ast.USub) else value
+        case ast.List(elts=elts):
+            return [_parsed(e) for e in elts]
+        case ast.Tuple(elts=elts):
+            return tuple(_parsed(e) for e in elts)
+        case ast.Dict(keys=keys, values=values) if all(isinstance(k, ast.Constant) for k in keys):
+            return {_parsed(k): _parsed(v) for k, v in zip(keys, values, strict=True)}
+        case ast.Call(func=ast.Name(id="dict"), args=[], keywords=keywords) if all(k.arg for k in keywords):
+            return {k.arg: _parsed(k.value) for k in keywords}
+        case ast.Attribute() if ast.unparse(node) in _classes():
+            return _classes()[ast.unparse(node)]
+    raise _NotAllowed(repr(ast.unparse(node)))
+
+
+def _classes() -> dict[str, type]:
+    """:data:`CLASSES` by every spelling of theirs."""
+    from torch import nn
+
+    return {f"{prefix}{name}": getattr(nn, name) for name in CLASSES for prefix in ("nn.", "th.nn.", "torch.nn.")}
+
+
+def algo_kwargs(algo: str, params: dict, where: str = "hyperparameters") -> dict:
+    """The keyword arguments of ``algo`` (see ``policies.ALGOS``) from rl-zoo3 hyperparameters (of ``where``); a key
+    it does not take is an error."""
     from policies.learned import algo_class
 
     accepted = set(inspect.signature(algo_class(algo)).parameters) - {"policy", "env", "seed"}
@@ -57,34 +103,33 @@ def algo_kwargs(algo: str, params: dict) -> dict:
         raise ValueError(f"hyperparameters {unknown} are not arguments of {algo} (nor rl-zoo3's {list(ZOO_KEYS)})")
     kwargs = {k: _schedule(v) for k, v in params.items() if k in accepted}
     if "policy_kwargs" in kwargs:
-        kwargs["policy_kwargs"] = _expression(kwargs["policy_kwargs"])
+        kwargs["policy_kwargs"] = parse_expression(kwargs["policy_kwargs"], where, "policy_kwargs")
+        if not isinstance(kwargs["policy_kwargs"], dict):
+            raise ValueError(f"{where}: key 'policy_kwargs': {params['policy_kwargs']!r} is not a dict")
     return kwargs
 
 
-def normalize_kwargs(params: dict) -> dict | None:
+def normalize_kwargs(params: dict, where: str = "hyperparameters") -> dict | None:
     """rl-zoo3's ``normalize``: ``true`` or a dict of VecNormalize arguments; None when absent or false."""
-    value = _expression(params.get("normalize", False))
+    value = parse_expression(params.get("normalize", False), where, "normalize")
     if value is False:
         return None
+    if value is not True and not isinstance(value, dict):
+        raise ValueError(f"{where}: key 'normalize': {params['normalize']!r} is neither a bool nor a dict")
     return {} if value is True else dict(value)
 
 
-def env_wrapper(params: dict):
+def env_wrapper(params: dict, where: str = "hyperparameters"):
     """rl-zoo3's ``env_wrapper``: ``module.Class``, or a list of them, each a name or ``{name: kwargs}``, applied in
-    order; a function of the env that wraps it (for ``make_vec_env``'s ``wrapper_class``), None when absent."""
-    import importlib
-
+    order; a function of the env that wraps it (for ``make_vec_env``'s ``wrapper_class``), None when absent. Only
+    classes of :data:`WRAPPER_PACKAGES` are imported."""
     entries = params.get("env_wrapper")
     if entries is None:
         return None
     wrappers = []
     for entry in entries if isinstance(entries, list) else [entries]:
         name, kwargs = next(iter(entry.items())) if isinstance(entry, dict) else (entry, {})
-        module, _, cls = name.rpartition(".")
-        try:
-            wrappers.append((getattr(importlib.import_module(module), cls), kwargs or {}))
-        except (ImportError, AttributeError, ValueError) as exc:
-            raise ValueError(f"env_wrapper {name!r}: not a class this job can import ({exc})") from None
+        wrappers.append((_wrapper_class(str(name), where), kwargs or {}))
 
     def wrap(env):
         for cls, kwargs in wrappers:
@@ -92,3 +137,22 @@ def env_wrapper(params: dict):
         return env
 
     return wrap
+
+
+def _wrapper_class(name: str, where: str) -> type:
+    """The class ``module.Class``, of a module of :data:`WRAPPER_PACKAGES`; imports no other module."""
+    refused = f"{where}: env_wrapper {name!r}: not allowed, only classes of {', '.join(WRAPPER_PACKAGES)}"
+    module, _, cls = name.rpartition(".")
+    if not _of_packages(module):
+        raise ValueError(refused)
+    try:
+        found = getattr(importlib.import_module(module), cls)
+    except (ImportError, AttributeError, ValueError) as exc:
+        raise ValueError(f"{where}: env_wrapper {name!r}: not a class this job can import ({exc})") from None
+    if not isinstance(found, type) or not _of_packages(found.__module__):
+        raise ValueError(refused)
+    return found
+
+
+def _of_packages(module: str) -> bool:
+    return any(module == p or module.startswith(f"{p}.") for p in WRAPPER_PACKAGES)

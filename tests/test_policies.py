@@ -211,7 +211,7 @@ def test_no_benchmark_clip_is_in_the_agent_or_the_core_data(tmp_path):
                progress=False)
         clips[name] = {r.sha256 for r in open_dataset(tmp_path / name).rows}
     assert not clips["benchmark"] & (clips["agent"] | clips["sensing"])
-    with pytest.raises(SystemExit, match="the agent's training data"):
+    with pytest.raises(ValueError, match="the agent's training data"):
         evaluate_main(["--dataset", str(tmp_path / "agent"), "--agent-data", str(tmp_path / "agent"),
                        "--out", str(tmp_path / "b"), "--env-kwargs", "shake_budget=1", "angles=(0,)",
                        "frequencies=(0.75,)", "counts=(1,)"])
@@ -220,12 +220,16 @@ def test_no_benchmark_clip_is_in_the_agent_or_the_core_data(tmp_path):
 def test_a_plan_folder_is_complete_with_every_clip_and_recorded_again_with_other_hand_overs(tmp_path):
     from jobs.data import AGENT, GRID_SHAKES, _complete, _stale
     from nico_shake_env import SIM_VERSION
+    from nico_shake_env.dataset import FORMAT_VERSION
     from nico_shake_env.record import plan_episodes
 
     order = [c.movement for c in plan_episodes("grid", ["coins-1"], shakes=GRID_SHAKES, handovers=1)[0].commands]
-    (tmp_path / "dataset.json").write_text(json.dumps({
-        "backend": "sim", "backend_settings": {"sim_version": SIM_VERSION}, "shakes": GRID_SHAKES, "seed": AGENT.seed,
-        "handovers": AGENT.handovers, "handover_order": order[::-1]}))
+    info = {"format_version": 1, "backend": "sim", "backend_settings": {"sim_version": SIM_VERSION},
+            "shakes": GRID_SHAKES, "seed": AGENT.seed, "handovers": AGENT.handovers, "handover_order": order}
+    (tmp_path / "dataset.json").write_text(json.dumps(info))
+    assert "in dataset format version 1, not 2" in _stale(tmp_path, AGENT)  # its embeddings predate their sidecars
+    (tmp_path / "dataset.json").write_text(json.dumps({**info, "format_version": FORMAT_VERSION,
+                                                       "handover_order": order[::-1]}))
     assert "order" in _stale(tmp_path, AGENT)  # recorded before the plan played a hand-over angle by angle
     info = json.loads((tmp_path / "dataset.json").read_text())
     (tmp_path / "dataset.json").write_text(json.dumps({**info, "handover_order": order}))
@@ -345,7 +349,7 @@ def test_tiny_ppo_beats_random_and_is_benchmarked(dataset, agent_data, tmp_path)
 
 def test_benchmark_refuses_data_that_would_repeat_clips(agent_data, tmp_path):
     record(tmp_path / "thin", protocol="grid", capsules=["coins-2"], shakes=18, handovers=1, seed=9, progress=False)
-    with pytest.raises(SystemExit, match="only 2 clips of some hand-over's movement, fewer than the shake budget"):
+    with pytest.raises(ValueError, match="only 2 clips of some hand-over's movement, fewer than the shake budget"):
         evaluate_main(["--dataset", str(tmp_path / "thin"), "--agent-data", str(agent_data),
                        "--out", str(tmp_path / "b"), "--capsules", "coins-2"])
 
