@@ -68,10 +68,12 @@ def test_a_folder_of_the_users_files_is_refused_and_left_as_it_was(tmp_path):
 def test_files_the_manifest_does_not_list_are_named_and_kept(small, tmp_path):
     root = _copy(small, tmp_path)
     (root / "audio" / "notes.txt").write_text("mine")
+    (root / "audio" / "draft.tmp").write_text("mine too")
+    (root / "audio" / "gold-1_h0_s00.flac").write_text("a clip of no plan of this run")
     sf.write(root / "audio" / "take1.wav", np.zeros((100, 2), np.float32), 48000)
     before = _listing(root)
-    with pytest.raises(DatasetError, match=r"holds 2 files the manifest does not list .*: notes.txt, take1.wav\. "
-                                           r"Nothing was written or removed"):
+    with pytest.raises(DatasetError, match=r"holds 4 files the manifest does not list .*: draft.tmp, gold-1_h0_s00"
+                                           r".flac, notes.txt, take1.wav\. Nothing was written or removed"):
         _rerecord(root)
     assert _listing(root) == before
 

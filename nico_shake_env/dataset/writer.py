@@ -38,11 +38,12 @@ class DatasetWriter:
 
     The writer starts only in a missing or empty folder, or in a dataset folder it can resume: one whose
     ``dataset.json`` equals ``info`` (except ``"materials"``, which may grow) and whose ``audio/`` holds only
-    files its manifest lists, the writer's own temporaries (``*.tmp``) and files named for clips of the current
-    plan (``is_planned(clip_id)``). Anything else is refused before anything is written, naming the files. On
-    resume the temporaries and the plan's unlisted clips (renamed, but killed before their row) are removed, and a
-    torn last row (no newline, or a row whose file is absent or fails its sha256) is dropped so that its clip is
-    made again; a bad row anywhere else is refused. Files outside ``audio/`` are left alone.
+    files its manifest lists and files named for clips of the current plan (``is_planned(clip_id)``), whole
+    (``<clip_id>.flac``) or the writer's temporaries (``<clip_id>.flac.tmp``). Anything else is refused before
+    anything is written, naming the files. On resume the temporaries and the plan's unlisted clips (renamed, but
+    killed before their row) are removed, and a torn last row (no newline, or a row whose file is absent or fails
+    its sha256) is dropped so that its clip is made again; a bad row anywhere else is refused. Files outside
+    ``audio/`` are left alone.
 
     Parameters
     ----------
@@ -124,8 +125,9 @@ class DatasetWriter:
         for path in clips:
             if path.name in listed:
                 continue
-            own = path.is_file() and (path.suffix == ".tmp" or (
-                path.suffix == f".{self.audio_format}" and planned(path.stem)))
+            suffix = f".{self.audio_format}"
+            clip_id = path.name.removesuffix(".tmp").removesuffix(suffix)
+            own = path.is_file() and path.name in (clip_id + suffix, clip_id + suffix + ".tmp") and planned(clip_id)
             (stale if own else foreign).append(path)
         if foreign:
             raise DatasetError(f"{audio}: holds {len(foreign)} files the manifest does not list and this run would "
