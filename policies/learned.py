@@ -85,8 +85,7 @@ class LearnedPolicy:
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"no model at {path}; train one with `python train_agent.py`")
-        config = path.parent / "config.json"
-        config = json.loads(config.read_text()) if config.is_file() else {}
+        config = _config(path.parent / "config.json")
         self.name, self.path = name, path
         self.algo = algo or config.get("algo", "ppo")
         if trust:  # the SB3 way: the zip's pickles run
@@ -148,6 +147,19 @@ def _member(path: Path, name: str) -> bytes:
             return archive.read(name)
     except (zipfile.BadZipFile, zlib.error, EOFError) as exc:
         raise ModelFileError(f"{path}: not a readable zip, truncated or not a model ({exc})") from None
+
+
+def _config(path: Path) -> dict:
+    """``train_agent.py``'s ``config.json`` beside a model (empty if there is none); an error names the file."""
+    if not path.is_file():
+        return {}
+    try:
+        config = json.loads(path.read_bytes().decode("utf-8"))
+    except ValueError as exc:  # UnicodeDecodeError and JSONDecodeError are ValueErrors
+        raise ModelFileError(f"{path}: not JSON in UTF-8 ({exc})") from None
+    if not isinstance(config, dict) or not isinstance(config.get("algo", ""), str):
+        raise ModelFileError(f"{path}: not an object with a string 'algo'")
+    return config
 
 
 def _data(path: Path) -> dict:

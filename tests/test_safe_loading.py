@@ -270,3 +270,12 @@ def test_hyperparameters_are_parsed_not_evaluated(tmp_path):
                                        "ortho_init": False, "log_std_init": -0.5}
     assert normalize_kwargs({"normalize": "dict(norm_obs=True, norm_reward=False)"}) == {"norm_obs": True,
                                                                                          "norm_reward": False}
+
+
+@pytest.mark.parametrize("content", [b"{not json", b"\xff\xfe", b"[1]", b'{"algo": 3}'])
+def test_a_bad_config_beside_a_model_is_named(tmp_path, content):
+    model = tmp_path / "model.zip"
+    model.write_bytes(b"PK")
+    (tmp_path / "config.json").write_bytes(content)
+    with pytest.raises(ModelFileError, match=re.escape(str(tmp_path / "config.json"))):
+        LearnedPolicy(model)
