@@ -1,11 +1,14 @@
 """The simulated NICO: physical sense checks, determinism, containment and bad input.
 
-Each check is a measurement on the simulator's output, averaged over a few hand-overs where one shake is
-noisy by design. Noise sources are switched off where they would mask what is measured.
+The physical checks (marked ``physics``) assert a bound the physics justifies. Where MuJoCo's chaotic contacts make
+one shake noisy, the effect is pooled over enough hand-overs to clear its bound by 3 standard errors on the machine
+it was sized on (``physics_stats``); noise sources are switched off where they would mask what is measured.
 """
 
+import mujoco
 import numpy as np
 import pytest
+from physics_stats import assert_exceeds, paired
 
 from nico_shake_env import ShakeCommand, get_capsule
 from nico_shake_env.audio.friction import SCRAPE_GAIN, scrape_force
@@ -19,7 +22,7 @@ from nico_shake_env.audio.modal import (
 )
 from nico_shake_env.backends import SimBackend
 from nico_shake_env.capsules import CAPSULE_SHELL, MATERIAL_MODELS
-from nico_shake_env.physics.impacts import Impacts, extract_impacts
+from nico_shake_env.physics.impacts import WINDOW_S, Impacts, extract_impacts
 from nico_shake_env.physics.scene import build_scene, plan_contents
 from nico_shake_env.physics.shaker import PhysicsLog, Shaker, interior_distance
 from nico_shake_env.physics.trajectory import ServoPlan, plan_shakes
@@ -31,17 +34,18 @@ def _rms_db(audio: np.ndarray) -> float:
 
 @pytest.fixture(scope="module")
 def quiet():
-    backend = SimBackend(seed=3, ego_noise=False, background=False)
+    backend = SimBackend(ego_noise=False, background=False)
     yield backend
     backend.close()
 
 
-def _mean_over_handovers(backend, capsule_id, command, stat, n=3):
+def _handovers(backend, capsule_id, command, stat, seeds) -> np.ndarray:
+    """``stat`` of one shake after each hand-over, the hand-over's and the shake's draws from ``default_rng(seed)``."""
     values = []
-    for _ in range(n):
-        backend.load(capsule_id)
+    for seed in seeds:
+        backend.load(capsule_id, rng=np.random.default_rng(seed))
         values.append(stat(backend.shake(command).audio))
-    return float(np.mean(values))
+    return np.array(values)
 
 
 def test_recording_contract():
@@ -58,30 +62,22 @@ def test_recording_contract():
     assert rec.capsule_id == "rice-2"
 
 
-def _pooled(capsule_id, command, stat, seeds=(3, 7, 11), n=6):
-    """``stat`` of one shake, averaged over ``n`` hand-overs on each of ``seeds``' quiet simulators: one grasp's
-    draw of the contents moves a recording's loudness by about 2 dB and its ring by a factor of 3, and MuJoCo's
-    contacts are chaotic, so a few hand-overs give another answer on another machine."""
-    values = []
-    for seed in seeds:
-        backend = SimBackend(seed=seed, ego_noise=False, background=False)
-        values.append(_mean_over_handovers(backend, capsule_id, command, stat, n=n))
-        backend.close()
-    return float(np.mean(values))
+@pytest.mark.physics
+@pytest.mark.parametrize(("material", "handovers"),
+                         [("coins", 6), ("sand", 10), pytest.param("gravel", 120, marks=pytest.mark.slow)])
+def test_heavier_fills_are_louder(quiet, material, handovers):
+    """Three times the fill puts three times the momentum into the wall at each turn of the stroke, more than its
+    damping of the shell takes back: the heavy capsule is louder than the light one (bound 0 dB), over hand-overs
+    paired by seed. Heavy gravel is only about 0.6 dB louder, under one hand-over's spread: its case pools 120
+    hand-overs and runs with ``-m slow``."""
+    command = ShakeCommand(0, 1.5, 4)
+    light, heavy = (_handovers(quiet, f"{material}-{k}", command, _rms_db, range(handovers)) for k in (1, 3))
+    assert_exceeds(paired(heavy, light), f"{material}: heavy - light, dB")
 
 
-# Simulator 4's fill damps the shell (test_a_heavier_fill_damps_the_shells_ring), which takes about 1.4 dB of the
-# heavy fill's loudness: over 6 hand-overs on each seed heavy coins are 4.2-5.7 dB louder than light ones, sand
-# 2.5-5.2 dB, and gravel only 0.8-1.4 dB (2.3-4.5 on simulator 3, measured last stop).
-@pytest.mark.parametrize(("material", "margin_db"), [("coins", 1.5), ("gravel", 0.0), ("sand", 1.5)])
-def test_heavier_fills_are_louder(material, margin_db):
-    command = ShakeCommand(0, 1.5, 2)
-    light = _pooled(f"{material}-1", command, _rms_db)
-    heavy = _pooled(f"{material}-3", command, _rms_db)
-    assert heavy > light + margin_db
-
-
+@pytest.mark.physics
 def test_still_arm_makes_no_impacts():
+    """Settled contents in a still arm do not move: no impact, no sound (a property the physics fixes)."""
     scene = build_scene(get_capsule("coins-3"))
     shaker = Shaker(scene)
     shaker.handover(np.random.default_rng(0))
@@ -104,6 +100,7 @@ def _sliding_log(speed: float, force: float, steps: int = 1000, dt: float = 0.00
                       np.full(steps, -1), np.full(steps, force))
 
 
+@pytest.mark.physics
 def test_a_grain_that_cannot_roll_scrapes_as_loud_as_its_friction_power():
     """Shards, coins and nuts slide on the wall and scrape; round grains roll and granular fills hiss instead. The
     scrape's rms is ``SCRAPE_GAIN sqrt(mu N v)``: twice the speed or the load is 3 dB louder, a still grain silent."""
@@ -122,6 +119,7 @@ def test_a_grain_that_cannot_roll_scrapes_as_loud_as_its_friction_power():
     assert rms(0.0, 0.01) == 0.0
 
 
+@pytest.mark.physics
 def test_a_shard_meets_the_wall_with_a_corner_or_an_edge():
     """A shard's contact radius is drawn per impact between its bounds, so its clicks last from an edge's to a
     corner's (1.32x longer): every width lies between the two Hertz times, and both ends occur."""
@@ -148,14 +146,23 @@ def _ring_ms(audio: np.ndarray) -> float:
     return (below[0] if len(below) else len(env) - k) / 48.0
 
 
-def test_coins_ring_longer_than_sand():
-    """Coins ring with their own modes, sand grains have none: 1.4-2.0 times longer over 6 hand-overs a seed."""
+@pytest.mark.physics
+def test_coins_ring_longer_than_sand(quiet):
+    """Coins ring with their own modes, sand grains have none, so a coin shake's sound takes longer to fall 30 dB
+    (bound: log ratio 0), over 10 hand-overs of each capsule paired by seed with the sand capsule of its number."""
     command = ShakeCommand(0, 1.0, 1)
-    assert _pooled("coins-2", command, _ring_ms) > 1.3 * _pooled("sand-2", command, _ring_ms)
+
+    def log_ring(material):
+        return np.concatenate([np.log(_handovers(quiet, f"{material}-{k}", command, _ring_ms, range(10)))
+                               for k in (1, 2, 3)])
+
+    assert_exceeds(paired(log_ring("coins"), log_ring("sand")), "log(coins' ring / sand's)")
 
 
+@pytest.mark.physics
 def test_a_heavier_fill_damps_the_shells_ring():
-    """The fill resting on the wall damps its ring (particle damping): a cue to the weight, whatever the material."""
+    """The fill resting on the wall damps its ring (particle damping): a cue to the weight, whatever the material.
+    No MuJoCo, no draw: the shell model fixes it, so it needs no pooling."""
     knock = np.zeros(48000)
     knock[0] = 1.0
 
@@ -169,19 +176,59 @@ def test_a_heavier_fill_damps_the_shells_ring():
     assert coins_3 < 0.5 * herbs  # 61.8 g of coins on a 4 g shell more than halve its ring
 
 
-def test_wrist_angle_changes_the_sound(quiet):
-    """Gravel travels the capsule's length as one slug at 0 degrees and strikes its side wall across the axis at 90
-    (benchmarks/movement_physics.py): their spectral centroids differ by 6 spreads of one shake's on simulator 5.
-    Coins, this test's capsule until simulator 4, scrape at both angles since and differ by one spread."""
-    import librosa
+def _shell_forces(shaker: Shaker, plan: ServoPlan) -> tuple[np.ndarray, np.ndarray]:
+    """Step ``plan``; per step and grain the number of its contacts with the shell (steps, n) and their net force
+    on it in the capsule frame (steps, n, 3), read off the scene's contact sensors."""
+    s, m, d = shaker.scene, shaker.scene.model, shaker.data
+    n = s.contents.n_proxies
+    found, force = np.empty((len(plan.elbow), n)), np.empty((len(plan.elbow), n, 3))
+    for k, ctrl in enumerate(zip(plan.elbow, plan.wrist, strict=True)):
+        d.ctrl[:] = ctrl
+        mujoco.mj_step(m, d)  # leaves the sensors and the capsule's frame at the step's start, both alike
+        shell = d.sensordata[: 4 * n].reshape(n, 4)
+        found[k], force[k] = shell[:, 0], shell[:, 1:] @ d.xmat[s.capsule_body].reshape(3, 3)
+    return found, force
 
-    def centroid(audio):
-        return float(librosa.feature.spectral_centroid(y=audio[:, 0], sr=48000).mean())
 
-    at0 = [_mean_over_handovers(quiet, "gravel-2", ShakeCommand(0, 1.0, 1), centroid, n=1) for _ in range(5)]
-    at90 = [_mean_over_handovers(quiet, "gravel-2", ShakeCommand(90, 1.0, 1), centroid, n=1) for _ in range(5)]
-    spread = max(np.std(at0), np.std(at90))
-    assert abs(np.mean(at0) - np.mean(at90)) > spread
+def _shell_impulses(scene, angle_deg: float, seed: int) -> np.ndarray:
+    """Impulse vectors (capsule frame, N s) of the shell impacts in one 1 Hz shake at ``angle_deg`` after a hand-over
+    drawn from ``default_rng(seed)``: each impact's force summed over the window ``extract_impacts`` sums."""
+    shaker = Shaker(scene)
+    rng = np.random.default_rng(seed)
+    shaker.handover(rng)
+    dt = scene.model.opt.timestep
+    plan = plan_shakes(ShakeCommand(angle_deg, 1.0, 1), wrist_now_rad=shaker.wrist_rad, dt=dt, rng=rng)
+    found, force = _shell_forces(shaker, plan)
+    steps, n = found.shape
+    k, a = np.nonzero(found > 0)
+    none = np.zeros(steps)
+    log = PhysicsLog(dt, none, none, none, np.zeros((steps, 3)), np.zeros((steps, n)), k, a, np.full(len(k), -1),
+                     np.linalg.norm(force[k, a], axis=1))
+    hits = extract_impacts(log, scene.contents.proxy_mass, start_step=plan.preroll)
+    onset = plan.preroll + np.round(hits.time_s / dt).astype(int)
+    window = max(1, round(WINDOW_S / dt))
+    return np.array([force[i : i + window, g].sum(axis=0) for i, g in zip(onset, hits.a, strict=True)]).reshape(-1, 3)
+
+
+def _axial_share(impulses: np.ndarray) -> float:
+    """The share of the impulses' summed size that lies along the capsule's axis (z); 0.5 for random directions."""
+    return float(np.abs(impulses[:, 2]).sum() / np.linalg.norm(impulses, axis=1).sum())
+
+
+@pytest.mark.physics
+def test_wrist_angle_turns_the_impacts_from_the_ends_to_the_side():
+    """At 0 degrees the stroke runs along the capsule's axis and gravel travels its length as one slug onto an end
+    cap: its impacts on the shell push along the axis. At 90 degrees the stroke runs across the axis and the grains
+    strike the side wall. Bound: the axial share of the impulse is larger at 0 than at 90 degrees (0 for the
+    difference), over 2 hand-overs of each capsule, each drawn again from its seed for the other angle."""
+    shares = {0: [], 90: []}
+    for capsule_id in ("gravel-1", "gravel-2", "gravel-3"):
+        scene = build_scene(get_capsule(capsule_id))
+        for seed in range(2):
+            for angle, values in shares.items():
+                values.append(_axial_share(_shell_impulses(scene, angle, seed)))
+    print(f"axial share of the impulse: {np.mean(shares[0]):.2f} at 0 degrees, {np.mean(shares[90]):.2f} at 90")
+    assert_exceeds(paired(shares[0], shares[90]), "axial share, 0 - 90 degrees")
 
 
 def test_same_seed_same_audio_bit_for_bit():
@@ -203,8 +250,11 @@ def test_load_uses_the_given_generator():
     assert np.array_equal(a, backend.shake(ShakeCommand(0, 1.0, 1)).audio)
 
 
+@pytest.mark.physics
 @pytest.mark.parametrize("capsule_id", ["coins-1", "rice-3", "sand-3", "stone-3", "plastic-3"])
 def test_contents_never_leave_the_capsule(capsule_id):
+    """The walls hold whatever the shake: every grain ends inside and MuJoCo warns of nothing (no pooling: a bound
+    every trajectory must keep)."""
     scene = build_scene(get_capsule(capsule_id))
     shaker = Shaker(scene)
     rng = np.random.default_rng(11)

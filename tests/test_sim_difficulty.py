@@ -8,14 +8,16 @@ as its four hardest materials; the materials here are those four, rice, and the 
 true material of the held-out clips (steadier than accuracy on a few clips): sugar, sand and gravel must each be
 below rice's, so it fails on a simulator in which any of them is as distinct a sound as rice.
 
-Herbs are not among them: simulator 4 still hears them nearly as well as rice (0.94 against 0.99 on the paper's
-protocol, 15 splits), and here they score 0.94 against rice's 0.91 on one machine and below rice on another, as
-MuJoCo's chaotic contacts give each machine its own clips. A known miss of the simulator, not asserted either way.
+One run's network depends on its clips, which MuJoCo's chaotic contacts make differ from machine to machine, and
+rice's lead over gravel moves by about 0.1 from run to run: the test pools independent runs (new clips, a new
+network), rice and each hard material paired within a run, and so takes minutes (``-m slow``). Herbs are not
+asserted: rice's lead over them ranges from 0.05 to 0.6 between runs, too wide to clear 0 by 3 standard errors.
 """
 
 import numpy as np
 import pytest
 import torch
+from physics_stats import assert_exceeds, paired
 from simclips import make_sim_clips
 
 from classifiers.clips import featurize
@@ -25,34 +27,44 @@ from nico_shake_env.capsules import MATERIALS
 
 HARD = ("sugar", "sand", "gravel")
 CHOSEN = ("glass", "gravel", "herbs", "rice", "sand", "sugar")
+RUNS = (5, 6, 7, 8, 9)  # the seeds of the pooled runs
+
+
+def _run(seed: int) -> dict[str, float]:
+    """Simulate three hand-overs of every chosen capsule, train on two, and return each material's score on the
+    third."""
+    ids = [f"{m}-{k}" for m in CHOSEN for k in (1, 2, 3)]
+    clips = make_sim_clips(ids, handovers=3, shakes=4, seed=seed)
+    feats = featurize(clips, FeatureSettings(sample_rate=48000, n_mfcc=21))
+    labels = np.array([CHOSEN.index(MATERIALS[c.material]) for c in clips])
+    handover = np.array([int(c.group.rsplit("/h", 1)[1]) for c in clips])
+    train, val, test = (np.flatnonzero(handover == h) for h in (0, 1, 2))
+    train = np.concatenate([train, val[::2]])  # two hand-overs' worth of training, the rest validates
+    val = val[1::2]
+    model, _ = train_paper([feats[i] for i in train], labels[train], [feats[i] for i in val], labels[val],
+                           hidden=(96, 48), n_classes=len(CHOSEN), max_epochs=40, patience=4, seed=0)
+    prob = predict_paper(model, [feats[i] for i in test])
+    truth = prob[np.arange(len(test)), labels[test]]
+    return {m: float(truth[labels[test] == k].mean()) for k, m in enumerate(CHOSEN)}
 
 
 @pytest.fixture(scope="module")
-def scores():
+def runs():
     threads = torch.get_num_threads()
-    torch.set_num_threads(1)  # the same result on every machine
+    torch.set_num_threads(1)  # the same network from the same clips on every machine
     try:
-        ids = [f"{m}-{k}" for m in CHOSEN for k in (1, 2, 3)]
-        clips = make_sim_clips(ids, handovers=3, shakes=4, seed=5)
-        settings = FeatureSettings(sample_rate=48000, n_mfcc=21)
-        feats = featurize(clips, settings)
-        labels = np.array([CHOSEN.index(MATERIALS[c.material]) for c in clips])
-        handover = np.array([int(c.group.rsplit("/h", 1)[1]) for c in clips])
-        train, val, test = (np.flatnonzero(handover == h) for h in (0, 1, 2))
-        train = np.concatenate([train, val[::2]])  # two hand-overs' worth of training, the rest validates
-        val = val[1::2]
-        model, _ = train_paper([feats[i] for i in train], labels[train], [feats[i] for i in val], labels[val],
-                               hidden=(96, 48), n_classes=len(CHOSEN), max_epochs=40, patience=4, seed=0)
-        prob = predict_paper(model, [feats[i] for i in test])
-        truth = prob[np.arange(len(test)), labels[test]]
-        return {m: float(truth[labels[test] == k].mean()) for k, m in enumerate(CHOSEN)}
+        scores = [_run(seed) for seed in RUNS]
     finally:
         torch.set_num_threads(threads)
+    print([{m: round(s, 2) for m, s in run.items()} for run in scores])
+    return scores
 
 
-def test_the_papers_hard_materials_are_harder_than_rice(scores):
-    print({m: round(s, 2) for m, s in scores.items()})
-    assert scores["rice"] > 0.5  # the network learned something
-    for material in HARD:
-        assert scores[material] < scores["rice"], f"{material} ({scores[material]:.2f}) is as easy as rice " \
-                                                  f"({scores['rice']:.2f})"
+@pytest.mark.slow
+@pytest.mark.physics
+@pytest.mark.parametrize("material", HARD)
+def test_the_papers_hard_materials_are_harder_than_rice(runs, material):
+    """Bound: rice's score minus ``material``'s is above 0 (the paper's sign), over the pooled runs."""
+    rice = [run["rice"] for run in runs]
+    assert np.mean(rice) > 0.5  # the network learned something
+    assert_exceeds(paired(rice, [run[material] for run in runs]), f"rice - {material}")
