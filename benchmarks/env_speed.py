@@ -1,4 +1,4 @@
-"""NicoShake-v0 steps per second in one process on one core, single-shake actions, with where the time goes.
+"""NicoShake-v1 steps per second in one process on one core, single-shake actions, with where the time goes.
 
     python benchmarks/env_speed.py [--steps 300]
 
@@ -65,7 +65,7 @@ def main(argv: list[str] | None = None) -> dict:
         dataset = record(Path(tmp) / "grid", protocol="grid", capsules=CAPSULES, shakes=18, handovers=1,
                          progress=False)
         for backend, steps in (("sim", max(20, args.steps // 15)), ("replay", args.steps * 5)):
-            env = gym.make("nico_shake_env:NicoShake-v0", backend=backend, dataset=dataset, capsules=CAPSULES)
+            env = gym.make("nico_shake_env:NicoShake-v1", backend=backend, dataset=dataset, capsules=CAPSULES)
             rate, split = steps_per_second(env, steps)
             env.close()
             results[backend] = rate

@@ -44,6 +44,7 @@ from tqdm import tqdm
 from nico_shake_env.cli import refuses_bad_input
 from nico_shake_env.dataset import GRAMS, Target, recorded_sim_version
 from nico_shake_env.parallel import EXECUTORS, ordered_map
+from nico_shake_env.stats import t_interval
 
 from .checkpoint import load_checkpoint, load_network, save_checkpoint
 from .clips import featurize
@@ -108,21 +109,10 @@ def make_split(data: LoadedData, mode: str, rng: np.random.Generator, fold: int 
     return rest[train], rest[val], test
 
 
-def _ci95(values: list[float]) -> list[float | None]:
-    """Student-t 95% interval of the mean over splits ([None, None] for fewer than 2)."""
-    v = np.asarray([x for x in values if np.isfinite(x)], dtype=float)
-    if len(v) < 2:
-        return [None, None]
-    from scipy.stats import t
-
-    half = float(t.ppf(0.975, len(v) - 1) * v.std(ddof=1) / math.sqrt(len(v)))
-    return [float(v.mean() - half), float(v.mean() + half)]
-
-
 def _summary(values: list[float]) -> dict:
     v = [float(x) for x in values]
     finite = [x for x in v if np.isfinite(x)]
-    return {"mean": float(np.mean(finite)) if finite else None, "ci95": _ci95(v), "per_split": v}
+    return {"mean": float(np.mean(finite)) if finite else None, "ci95": t_interval(v), "per_split": v}
 
 
 def _finite(obj):
@@ -428,9 +418,9 @@ def main(argv: list[str] | None = None) -> dict:
     if "material" in tasks:
         conf = conf_counts / np.maximum(conf_counts.sum(1, keepdims=True), 1)
         results["material"] = {
-            "accuracy": _summary(acc)["mean"], "accuracy_ci95": _ci95(acc), "accuracy_per_split": acc,
+            "accuracy": _summary(acc)["mean"], "accuracy_ci95": t_interval(acc), "accuracy_per_split": acc,
             "per_class_accuracy": {m: _summary(v)["mean"] for m, v in per_class.items()},
-            "per_class_accuracy_ci95": {m: _ci95(v) for m, v in per_class.items()},
+            "per_class_accuracy_ci95": {m: t_interval(v) for m, v in per_class.items()},
             "confusion": conf.tolist(), "confusion_counts": conf_counts.astype(int).tolist()}
         _write_table(out / "table1_confusion", ["true \\ predicted", *[labels[j] for j in present]],
                      [[labels[i], *[float(conf[i, j]) for j in present]] for i in present],
@@ -438,10 +428,10 @@ def main(argv: list[str] | None = None) -> dict:
         _plot_confusion(out / "confusion.png", conf[np.ix_(present, present)], tuple(labels[k] for k in present),
                         results["material"]["accuracy"])
     if "weight" in tasks:
-        weight = {"unit": target.unit, "name": target.name, "mae": _summary(mae)["mean"], "mae_ci95": _ci95(mae),
-                  "mae_per_split": mae, "group_mae": _summary(gmae)["mean"], "group_mae_ci95": _ci95(gmae),
+        weight = {"unit": target.unit, "name": target.name, "mae": _summary(mae)["mean"], "mae_ci95": t_interval(mae),
+                  "mae_per_split": mae, "group_mae": _summary(gmae)["mean"], "group_mae_ci95": t_interval(gmae),
                   "group_mae_per_split": gmae, "baseline_mae": _summary(base)["mean"],
-                  "baseline_mae_ci95": _ci95(base),
+                  "baseline_mae_ci95": t_interval(base),
                   "per_material_mae": {m: _summary(v)["mean"] for m, v in per_mat_mae.items()}}
         if target.unit == GRAMS.unit:
             weight |= {"mae_g": weight["mae"], "mae_g_ci95": weight["mae_ci95"], "mae_g_per_split": mae,

@@ -24,8 +24,8 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from nico_shake_env.bootstrap import group_bootstrap
 from nico_shake_env.cli import refuses_bad_input
+from nico_shake_env.stats import group_bootstrap, percentile_interval
 
 from .clips import featurize
 from .data import LoadedData, load_clips
@@ -118,9 +118,9 @@ def _table(records: list[dict], groups: np.ndarray, material: np.ndarray, rng: n
         diff = boot[:, 1] - boot[:, 0]
         row = {"train_takes": r, "trainings_per_arm": len({k[:3] for k in keys}), "test_clips": len(keys)}
         for a, arm in enumerate(ARMS):
-            row[arm] = {"accuracy": float(correct[a].mean()), "ci95": np.quantile(boot[:, a], [0.025, 0.975]).tolist()}
+            row[arm] = {"accuracy": float(correct[a].mean()), "ci95": percentile_interval(boot[:, a])}
         row["difference"] = {"mean": float(correct[1].mean() - correct[0].mean()),
-                             "ci95": np.quantile(diff, [0.025, 0.975]).tolist()}
+                             "ci95": percentile_interval(diff)}
         rows.append(row)
     return rows
 

@@ -12,6 +12,7 @@ import torch
 from torch import nn
 
 from nico_shake_env.capsules import MATERIALS
+from nico_shake_env.stats import expected_calibration_error
 
 from .clips import Clip, as_clips, featurize
 from .early_stopping import fit_with_early_stopping
@@ -19,7 +20,7 @@ from .features import FeatureSettings
 from .networks import StreamingNet, gaussian_nll, with_new_heads
 
 __all__ = ["RUN_SHARE", "GroupIndex", "TrainResult", "accuracy_by_movement", "clip_probabilities", "draw_sequences",
-           "evaluate_streaming", "expected_calibration_error", "group_index", "movement_runs", "train_streaming"]
+           "evaluate_streaming", "group_index", "movement_runs", "train_streaming"]
 
 RUN_SHARE = 0.5  # of the training sequences: runs of one movement (as fixed shaking hears them); the rest mix
 
@@ -32,22 +33,6 @@ class TrainResult:
     features: FeatureSettings
     history: list[dict]
     seconds: float
-
-
-def expected_calibration_error(probs: np.ndarray, labels: np.ndarray, n_bins: int = 15) -> float:
-    """ECE of the top-class confidence: probs (N, C), labels (N,) -> float in [0, 1]."""
-    probs, labels = np.asarray(probs), np.asarray(labels)
-    if len(labels) == 0:
-        return float("nan")
-    conf, pred = probs.max(1), probs.argmax(1)
-    correct = (pred == labels).astype(float)
-    bins = np.minimum((conf * n_bins).astype(int), n_bins - 1)
-    ece = 0.0
-    for b in range(n_bins):
-        sel = bins == b
-        if sel.any():
-            ece += sel.mean() * abs(correct[sel].mean() - conf[sel].mean())
-    return float(ece)
 
 
 @dataclass(frozen=True)

@@ -1,17 +1,17 @@
-# rl-zoo3 hyperparameters for NicoShake-v0 (python -m rl_zoo3.train --algo ppo --env NicoShake-v0
+# rl-zoo3 hyperparameters for NicoShake-v1 (python -m rl_zoo3.train --algo ppo --env NicoShake-v1
 # --gym-packages nico_shake_env --conf-file hyperparams/ppo.yml), run from the repository's top; train_agent.py
 # reads the same file. The replay dataset (data/agent-train, relative to where you run) is the data plan's:
-# `python -m jobs.data` records it (train_agent.py does on first use); without it, drop env_kwargs to train on
-# the simulator itself (about 10 steps/s instead of thousands).
+# `python -m nico_shake_env.jobs.data` records it (train_agent.py does on first use); without it, drop env_kwargs to
+# train on the simulator itself (about 10 steps/s instead of thousands).
 NicoShake-v1: &nicoshake
   n_envs: 4
   n_timesteps: !!float 1e5  # about 3.5 minutes on one core of the 2-core machine, its clips' embeddings computed beforehand
   policy: 'MlpPolicy'
-  # chosen by `python -m jobs.search --trials 20 --validation-data data/validation-s30 --confirm 4 --confirm-seeds 3`:
+  # chosen by `python -m nico_shake_env.jobs.search --trials 20 --validation-data data/validation-s30 --confirm 4
+  # --confirm-seeds 3`:
   # its trial 18, whose 3 new agents returned 0.676 on the validation data (0.669, 0.680, 0.678); trial 16, the best
-  # single trial (0.697), returned 0.656 with the same 3 new seeds, and the values before the search 0.649 (5 agents).
-  # Before the search: n_steps 256, batch_size 256, n_epochs 10, lin_3e-4, ent_coef 0.01, gamma 0.99,
-  # gae_lambda 0.95, clip_range 0.2
+  # single trial (0.697), returned 0.656 with the same 3 new seeds, and the search's starting point (the values
+  # ppo_belief_noise.yml keeps) 0.649 (5 agents).
   n_steps: 512
   batch_size: 64
   n_epochs: 10

@@ -1,7 +1,8 @@
 # hyperparams/ppo.yml with rl-zoo3's env_wrapper: the observed belief perturbed in log-odds while training
-# (nico_shake_env.wrappers.BeliefNoise), so the agent cannot learn the exact beliefs of its training grasps.
-# python -m jobs.sweep --conf-file hyperparams/ppo_belief_noise.yml ...; train_agent.py --conf-file the same.
-# Measured on 4 grasps, 5 seeds x data seeds 3 and 4: no gain (0.647 [0.627, 0.667] against 0.651 without it).
+# (nico_shake_env.wrappers.BeliefNoise), so the agent cannot learn the exact beliefs of its training hand-overs.
+# python -m nico_shake_env.jobs.sweep --conf-file hyperparams/ppo_belief_noise.yml ...; train_agent.py --conf-file
+# the same.
+# Measured on 4 hand-overs, 5 seeds x data seeds 3 and 4: no gain (0.647 [0.627, 0.667] against 0.651 without it).
 NicoShake-v1: &nicoshake
   n_envs: 4
   n_timesteps: !!float 1e5  # 2.2 minutes on one core of the 2-core machine, its clips' embeddings computed beforehand

@@ -93,7 +93,7 @@ class ShellModel:
     # with c = sqrt(E / rho (1 - nu^2)) = 1.4 km/s, h = 1 mm, R = 14.5 mm: 0.75, 2.1, 4.1, 6.6, 9.7 kHz.
     # The hemispherical end caps add a mode between n = 2 and n = 3, near 1.45 kHz (tuned).
     mode_freqs: tuple[float, ...] = (750.0, 1450.0, 2100.0, 4100.0, 6600.0, 9700.0)
-    # PP loss factor eta ~ 0.05-0.1 (Ashby), T60 = 2.2 / (eta f); the grasping fingers add damping (tuned).
+    # PP loss factor eta ~ 0.05-0.1 (Ashby), T60 = 2.2 / (eta f); the fingers holding it add damping (tuned).
     mode_t60: tuple[float, ...] = (0.035, 0.025, 0.02, 0.012, 0.008, 0.006)
     mode_gains: tuple[float, ...] = (0.3, 0.9, 1.0, 1.4, 1.4, 0.6)  # tuned to the real NICO clip's spectrum
 
@@ -125,12 +125,10 @@ class ShellModel:
 
 # Polypropylene's loss factor, the one the shell's T60s imply (T60 = 2.2 / (eta f)).
 PP_LOSS = 0.05
-# Particle damping: the loss factor a fill as heavy as the shell adds to its ring (tuned). Simulator 4 set 0.005 on
-# the paper protocol's 3 tuning splits (0.01 gave 0.34x guess-the-mean but glass 0.67 there, on 24 glass clips).
-# Simulator 6 sets 0.01 by linear probes (benchmarks/paper_probes.py), screened on seed 0 and chosen on a
-# paper-protocol recording at seed 7, which no figure is reported on: weight from MFCC-27 statistics by ridge
-# regression, 0.42x guess-the-mean at 0.005, 0.39x at 0.0075, 0.37x at 0.01; glass against gravel by a
-# discriminant, 0.99 at both 0.005 and 0.01.
+# Particle damping: the loss factor a fill as heavy as the shell adds to its ring, tuned by linear probes
+# (benchmarks/paper_probes.py), screened on seed 0 and chosen on a paper-protocol recording at seed 7, which no figure
+# is reported on: ridge regression of the weight on MFCC-27 statistics errs 0.37x as much as guessing the mean at
+# 0.01 (0.39x at 0.0075, 0.42x at 0.005), and a discriminant tells glass from gravel at 0.99 at 0.005 and 0.01 alike.
 FILL_LOSS = 0.01
 CAPSULE_SHELL = ShellModel()
 
@@ -171,53 +169,45 @@ MATERIAL_MODELS: dict[str, MaterialModel] = {
     # Kirchhoff plate theory puts the (2,0) mode of such a disc near 32 kHz, out of hearing; the audible ring
     # of a small-coin clink is carried by three high modes with long decay (tuned). Below 8 kHz a coin is heard
     # by its rigid-body radiation during the steel-on-steel contact (a few tens of microseconds: a flat click
-    # spectrum to 10 kHz), so the click is as strong as the ring (click_gain 0.4 -> 1.0: the 4-8 kHz share had
-    # been 6.6 dB under the real clip's).
+    # spectrum to 10 kHz), so the click is as strong as the ring (click_gain 1.0, tuned on the real clip's 4-8 kHz
+    # share).
     "coins": MaterialModel(
         "coins", "cylinder", (0.008125, 0.000835), 2.30e-3, 6650.0, 200e9, 0.29, 0.55, 0.3,
         mode_freqs=(9600.0, 13800.0, 18900.0), mode_t60=(0.25, 0.18, 0.12), mode_jitter=0.01, click_gain=1.0,
     ),
     # Broken bottle glass, shards ~6 x 5 x 1.5 mm, soda-lime glass 2.5 g/cm^3, E = 70 GPa (MatWeb). A shard's
     # lowest bending mode, 0.16 h / L^2 sqrt(E / rho (1 - nu^2)) with h = 1.5 mm, L = 6 mm, is near 36 kHz: it does
-    # not ring audibly. Simulator 2 still gave it tuned modes at 7.2, 11.5 and 16.5 kHz; simulator 3 has none, so a
-    # shard is heard as what it is, the brief contact click of a hard few-millimetre fragment and the shell it rings
-    # (a Hertz contact of 0.1 g on polypropylene lasts about 80 us: a click flat to about 10 kHz). A tumbling shard
-    # meets the wall with whatever part of it comes first, and that is an edge or a corner, never a face: a bottle
-    # shard's faces keep the bottle's curvature (radius ~35 mm), flatter than the capsule's concave wall (14.5 mm),
-    # so a face laid on the wall touches it along the face's rim. Glass is far harder than polypropylene, so shaking
-    # does not wear its fracture edges round: the wall meets a corner or a sharp edge, whose contact radius is
-    # drawn per impact from 0.05 to 0.2 mm (a corner is sharper than an edge). A shard's clicks are then 1.6-2.1x
-    # longer (t_c ~ R^-1/5), so duller, than a pebble's of its mass (radius 2.2 mm). Simulator 4 took every impact
-    # on 0.1 mm; simulator 5 drew it up to 3 mm, a domed face that cannot meet a concave wall, and glass was taken
-    # for gravel (0.77 against the paper's 0.91). A shard cannot roll: where it slides along the wall, its edge
-    # scrapes (``audio.friction``).
+    # not ring audibly, so it has no modes and is heard by the brief contact click of a hard few-millimetre fragment
+    # and the shell it rings (a Hertz contact of 0.1 g on polypropylene lasts about 80 us: a click flat to about
+    # 10 kHz). A tumbling shard meets the wall with an edge or a corner, never a face: its faces keep the bottle's
+    # curvature (radius ~35 mm), flatter than the capsule's concave wall (14.5 mm), so a face laid on the wall touches
+    # it along its rim; and glass is far harder than polypropylene, so shaking does not wear its edges round. The
+    # contact radius is drawn per impact from 0.05 to 0.2 mm (a corner is sharper than an edge; chosen by the probes
+    # that chose FILL_LOSS), which makes a shard's clicks 1.6-2.1x longer (t_c ~ R^-1/5), so duller, than a pebble's
+    # of its mass (radius 2.2 mm). A shard cannot roll: where it slides along the wall, its edge scrapes
+    # (``audio.friction``).
     "glass": MaterialModel(
         "glass", "box", (0.003, 0.0025, 0.00075), 2500.0 * 0.006 * 0.005 * 0.0015, 2500.0, 70e9, 0.22,
         0.45, 0.4, mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=1.0, contact_radius=(0.00005, 0.0002),
     ),
     # Fine gravel, 4-6 mm (ISO 14688 fine gravel 2-6.3 mm), quartz 2.65 g/cm^3, E ~ 50 GPa. A 5 mm quartz grain's
     # lowest elastic mode (2.65 c_s / (2 pi a), c_s ~ 4 km/s) is near 0.7 MHz, far above hearing, like a glass
-    # shard's: simulator 2's tuned modes at 6.8-15 kHz made gravel a sound of its own (1.00 within a grasp against
-    # the paper's 0.83). With none, gravel and glass are both hard fragments of 0.1-0.2 g heard by their contact
-    # clicks; what still tells them apart is the fill (gravel is heavier) and the contact (a round grain's is
-    # shorter, so brighter, than a shard's edge: see glass).
+    # shard's, so it has no modes: gravel and glass are both hard fragments of 0.1-0.2 g heard by their contact
+    # clicks, told apart by the fill (gravel is heavier) and the contact (a round grain's is shorter, so brighter,
+    # than a shard's edge: see glass).
     "gravel": MaterialModel(
         "gravel", "sphere", (0.0025,), _sphere_mass(0.005, 2650.0), 2650.0, 50e9, 0.25, 0.4, 0.6,
         mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=1.0,
     ),
-    # Dried herbs (rubbed oregano): leaf flakes, bulk density ~0.15 g/cm^3, soft (E ~ 0.1 GPa): many and quiet.
-    # A flake is a thin free plate: its collisions ring its bending modes, which spread over the flakes' sizes
-    # (f ~ h / a^2) into a band, 4.1 kHz at Q 0.78 for flakes 3-6 mm across (0.78 mg), computed by ``_flakes``.
-    # Simulator 6 had whole-leaf flakes of 1.5 mg ringing a band set by ear to crumpled dry leaves (3.8 kHz, Q 0.6),
-    # and herbs were told from sugar and sand too easily (0.97, the fifth-hardest; the paper's 0.88 puts them among
-    # the four hardest). The flakes' size range is chosen, as FILL_LOSS was, by linear probes
-    # (benchmarks/paper_probes.py) on paper-protocol recordings of herbs, sand and sugar at seed 7, and checked at
-    # seed 8, neither of which any figure is reported on. Herbs against sugar, seed 7 / seed 8: 1.5 mg leaves
-    # 0.98 / 0.96; flakes 2-4 mm (6.4 kHz, Q 1.09) 1.00 at seed 7; 2.5-5 mm (5.2 kHz, Q 0.89) 0.92 / 0.97; 3-6 mm
-    # 0.86 / 0.88, the only range that moved on both. Rendered by the granular layer.
-    # The flakes: 3-6 mm across, 0.1 mm thick at 400 kg/m^3, a leaf mass per area of 40 g/m^2, at the thin end of the
-    # 12-560 g/m^2 measured on leaves (Niinemets 1999). A flake's Hertz contact with the wall lasts about 40 us
-    # (0.8 mg at 0.3 m/s), which excites its modes up to about 1 / (2 t_c) = 12 kHz.
+    # Dried herbs (rubbed oregano): leaf flakes, bulk density ~0.15 g/cm^3, soft (E ~ 0.1 GPa): many and quiet,
+    # rendered by the granular layer. A flake is a thin free plate, 3-6 mm across, 0.1 mm thick at 400 kg/m^3 (a leaf
+    # mass per area of 40 g/m^2, at the thin end of the 12-560 g/m^2 measured on leaves, Niinemets 1999). Its Hertz
+    # contact with the wall lasts about 40 us (0.8 mg at 0.3 m/s), which excites its bending modes up to about
+    # 1 / (2 t_c) = 12 kHz; over the flakes' sizes (f ~ h / a^2) they make a band, 4.1 kHz at Q 0.78 for flakes of
+    # 0.78 mg (``_flakes``). The physics leaves the size range open: it is chosen, as FILL_LOSS is, by linear probes
+    # (benchmarks/paper_probes.py) of herbs against sugar on paper-protocol recordings at seed 7, checked at seed 8
+    # (no figure is reported on either): the only range tried whose herbs it tells from sugar at under 0.9 on both
+    # (0.86 / 0.88), as the paper hears herbs among its four hardest materials (0.88).
     "herbs": _of_flakes(
         MaterialModel(
             "herbs", "sphere", (0.0003,), 0.0, 400.0, 0.1e9, 0.3, 0.15, 0.8,  # grain mass 0.0: set by its flakes
@@ -228,8 +218,7 @@ MATERIAL_MODELS: dict[str, MaterialModel] = {
     # The paper does not say which nuts; 30.1 g of edible nuts would fill ~50 cm^3, twice the capsule's
     # 22 cm^3, so these are steel M4 hex nuts (ISO 4032: 7 mm across flats, 3.2 mm high, ~0.8 g).
     # A nut's own ring modes lie far above hearing (a 5.5 mm steel ring: > 100 kHz); below 8 kHz it is heard by
-    # its rigid-body click, as the coins (click_gain 0.5 -> 1.0: the 4-8 kHz share had been 7.7 dB under the real
-    # clip's).
+    # its rigid-body click, as the coins (click_gain 1.0, tuned on the real clip's 4-8 kHz share).
     "nuts": MaterialModel(
         "nuts", "cylinder", (0.004, 0.0016), 0.8e-3, 7850.0, 200e9, 0.29, 0.5, 0.4,
         mode_freqs=(11800.0, 16200.0, 21000.0), mode_t60=(0.09, 0.07, 0.05), mode_jitter=0.03, click_gain=1.0,
@@ -247,7 +236,7 @@ MATERIAL_MODELS: dict[str, MaterialModel] = {
         mode_freqs=(4300.0, 6100.0, 9400.0), mode_t60=(0.006, 0.005, 0.004), mode_jitter=0.1, click_gain=0.7,
     ),
     # Sand: quartz grains, medium sand (Wentworth 0.25-0.5 mm, as sold for crafts), median 0.45 mm, 2.65 g/cm^3:
-    # ~0.13 mg a grain; a hiss. Its grains overlap granulated sugar's in size (0.3 -> 0.45 mm median), so the two
+    # ~0.13 mg a grain; a hiss. Its grains overlap granulated sugar's in size (median 0.45 mm, sugar's 0.5), so the two
     # collide alike: the band of a grain's collisions follows its size, a little higher for stiffer quartz.
     "sand": MaterialModel(
         "sand", "sphere", (0.000225,), _sphere_mass(0.00045, 2650.0), 2650.0, 70e9, 0.17, 0.3, 0.6,
@@ -259,7 +248,7 @@ MATERIAL_MODELS: dict[str, MaterialModel] = {
         mode_freqs=(5400.0, 8900.0, 13100.0), mode_t60=(0.010, 0.008, 0.006), mode_jitter=0.2, click_gain=1.0,
     ),
     # Granulated sugar: sucrose crystals 0.3-0.7 mm (EU "fine" granulated sugar), 0.5 mm cubes, 1.59 g/cm^3,
-    # ~0.2 mg each; a hiss close to sand's (0.6 -> 0.5 mm: its grains overlap medium sand's in size and mass).
+    # ~0.2 mg each; a hiss close to sand's (its grains overlap medium sand's in size and mass).
     "sugar": MaterialModel(
         "sugar", "sphere", (0.00025,), 1590.0 * 0.0005**3, 1590.0, 30e9, 0.3, 0.3, 0.6,
         mode_freqs=(), mode_t60=(), mode_jitter=0.0, click_gain=0.0, granular=True, grain_band=(4600.0, 1.1),

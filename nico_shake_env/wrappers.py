@@ -1,4 +1,4 @@
-"""Other faces of NicoShake-v0."""
+"""Other faces of the NicoShake envs."""
 
 from __future__ import annotations
 
@@ -41,10 +41,10 @@ class ContinuousShake(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
 class BeliefNoise(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
     """Training-time augmentation: the observed material belief perturbed in log-odds by N(0, ``sigma``^2).
 
-    Replayed clips give every grasp the same few exact beliefs, so a policy can learn those values of its training
-    grasps instead of what they mean; perturbing them hides the exact values and keeps their sense. Observation
-    entries 0-9 (the probabilities) are renormalised, and NicoShake-v1's entropy (entry 16) follows them; the
-    rest is left as it is. The noise comes from a Generator seeded with the seed the env is reset with.
+    Replayed clips give every hand-over the same few exact beliefs, so a policy can learn those values of its
+    training hand-overs instead of what they mean; perturbing them hides the exact values and keeps their sense.
+    Observation entries 0-9 (the probabilities) are renormalised, and NicoShake-v1's entropy (entry 16) follows
+    them; the rest is left as it is. The noise comes from a Generator seeded with the seed the env is reset with.
     """
 
     def __init__(self, env: gym.Env, sigma: float = 0.5) -> None:

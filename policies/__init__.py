@@ -1,4 +1,4 @@
-"""Shaking policies for NicoShake-v0, all with ``reset()`` and ``act(obs, info) -> action``."""
+"""Shaking policies for the NicoShake envs, all with ``reset()`` and ``act(obs, info) -> action``."""
 
 from .base import COMMIT, Policy, action_of
 from .infogain import InfoGainPolicy, fit_confusions

@@ -10,7 +10,7 @@ from nico_shake_env import ShakeCommand
 
 __all__ = ["COMMIT", "Policy", "action_of"]
 
-COMMIT = 0  # NicoShake-v0's commit action
+COMMIT = 0  # the commit action of every NicoShake id
 
 
 class Policy(Protocol):

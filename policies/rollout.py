@@ -32,8 +32,9 @@ class Episode:
 
 def schedule(capsules: Sequence[str], episodes_per_handover: int, *, seed: int = 0,
              handovers: Callable[[str], Sequence[int]] | None = None) -> list[tuple[str, int | None, int]]:
-    """Every capsule, each of its hand-overs (``handovers(capsule)``; None: a new grasp, as live backends have)
-    ``episodes_per_handover`` times, each episode with its own seed: [(capsule_id, handover, seed)]."""
+    """Every capsule, each of its hand-overs (``handovers(capsule)``; without it handover None, a new hand-over at
+    every load as live backends make) ``episodes_per_handover`` times, each episode with its own seed:
+    [(capsule_id, handover, seed)]."""
     plan = []
     for k in range(episodes_per_handover):
         for i, c in enumerate(capsules):

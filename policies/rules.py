@@ -81,9 +81,9 @@ class VotePolicy(_OneCommand):
 class FillRulePolicy:
     """Shake once as ``opening`` would, then go on as the rule of ``by_material`` for the material the belief names
     after that shake: each fill shaken its own way, with the fill heard rather than given (the fill oracle of
-    :func:`jobs.benchmark.fill_oracle` is given it). The rules are policies of the same env; a rule that would
-    commit after one shake commits then, and a material without a rule (not among those it was chosen on) goes on
-    with the opening rule."""
+    :func:`nico_shake_env.evaluation.analyses.fill_oracle` is given it). The rules are policies of the same env; a
+    rule that would commit after one shake commits then, and a material without a rule (not among those it was
+    chosen on) goes on with the opening rule."""
 
     kind = "fill-rules"
     name = "fill-rules"

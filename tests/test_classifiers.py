@@ -27,10 +27,11 @@ from classifiers.clips import Clip
 from classifiers.data import LoadedData
 from classifiers.paper import make_split
 from classifiers.splits import split_by_handover
-from classifiers.train_streaming import evaluate_streaming, expected_calibration_error, train_streaming
+from classifiers.train_streaming import evaluate_streaming, train_streaming
 from nico_shake_env.capsules import MATERIALS
 from nico_shake_env.commands import DEFAULT_ANGLES_DEG, DEFAULT_FREQUENCIES_HZ, ShakeCommand
 from nico_shake_env.dataset import GRAMS
+from nico_shake_env.stats import expected_calibration_error
 from nico_shake_env.version import SIM_VERSION
 
 torch.set_num_threads(1)

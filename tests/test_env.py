@@ -1,4 +1,4 @@
-"""NicoShake-v0 as Gymnasium and Stable-Baselines3 expect it, on every backend that runs here."""
+"""NicoShake-v1 and -v0 as Gymnasium and Stable-Baselines3 expect them, on every backend that runs here."""
 
 import pickle
 import warnings
@@ -9,9 +9,9 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-import nico_shake_env  # noqa: F401  (registers NicoShake-v0)
+import nico_shake_env  # noqa: F401  (registers the NicoShake ids)
 from nico_shake_env import ShakeCommand
-from nico_shake_env.envs import NicoShakeEnv
+from nico_shake_env.envs import NicoShakeEnvV1
 from nico_shake_env.record import record
 from nico_shake_env.wrappers import ContinuousShake
 
@@ -27,7 +27,7 @@ def dataset(tmp_path_factory):
     return out
 
 
-def _make(backend, dataset=None, env_id="NicoShake-v0", **kw):
+def _make(backend, dataset=None, env_id="NicoShake-v1", **kw):
     if backend == "replay":
         kw["dataset"] = dataset
     return gym.make(f"nico_shake_env:{env_id}", backend=backend, capsules=CAPS, **kw)
@@ -41,8 +41,8 @@ def _strict(fn, *args, allowed=ALLOWED, **kwargs):
     assert not bad, [str(w.message) for w in bad]
 
 
-@pytest.mark.parametrize(("backend", "env_id"), [("sim", "NicoShake-v0"), ("replay", "NicoShake-v0"),
-                                                 ("replay", "NicoShake-v1")])
+@pytest.mark.parametrize(("backend", "env_id"), [("sim", "NicoShake-v1"), ("replay", "NicoShake-v1"),
+                                                 ("replay", "NicoShake-v0")])
 def test_env_checkers_pass(backend, env_id, dataset):
     env = _make(backend, dataset, env_id)
     _strict(gym_check_env, env.unwrapped, skip_render_check=True)
@@ -51,7 +51,7 @@ def test_env_checkers_pass(backend, env_id, dataset):
 
 
 def test_checkers_pass_on_the_box_wrapper(dataset):
-    env = ContinuousShake(NicoShakeEnv(backend="replay", dataset=dataset, capsules=CAPS))
+    env = ContinuousShake(NicoShakeEnvV1(backend="replay", dataset=dataset, capsules=CAPS))
     wrapped = ("We recommend using the raw environment",)  # the wrapper is what is checked here
     _strict(gym_check_env, env, skip_render_check=True, allowed=wrapped)
     _strict(sb3_check_env, env, warn=True, allowed=wrapped)
@@ -62,7 +62,7 @@ def test_checkers_pass_on_the_box_wrapper(dataset):
 
 
 def test_spaces_and_decoding(dataset):
-    env = _make("replay", dataset).unwrapped
+    env = _make("replay", dataset, "NicoShake-v0").unwrapped
     assert env.action_space == gym.spaces.Discrete(19)
     assert env.observation_space.shape == (16,) and env.observation_space.dtype == np.float32
     assert env.decode_action(0) is None
@@ -125,7 +125,7 @@ def test_episode_rewards_and_info(dataset):
 
 
 def test_v1_observes_the_belief_entropy_and_the_shakes_per_movement(dataset):
-    env = _make("replay", dataset, "NicoShake-v1")
+    env = _make("replay", dataset)
     inner = env.unwrapped
     assert env.observation_space.shape == (17 + 9,) and len(inner.movements) == 9
     obs, _ = env.reset(seed=0)
@@ -134,7 +134,7 @@ def test_v1_observes_the_belief_entropy_and_the_shakes_per_movement(dataset):
     assert obs[17 + inner.movements.index((45.0, 1.5))] == pytest.approx(2 / 8)
     assert obs[17:].sum() == pytest.approx(2 / 8)
     assert obs[16] < 1.0
-    v0 = _make("replay", dataset)
+    v0 = _make("replay", dataset, "NicoShake-v0")
     assert np.array_equal(v0.reset(seed=0)[0], env.reset(seed=0)[0][:16])
 
 
@@ -151,21 +151,21 @@ def test_bad_input(dataset):
     with pytest.raises(ValueError, match="not one of this env's capsules"):
         env.reset(options={"capsule": "gravel-1"})
     with pytest.raises(ValueError, match="valid: sim, replay, nico"):
-        gym.make("nico_shake_env:NicoShake-v0", backend="moon")
+        gym.make("nico_shake_env:NicoShake-v1", backend="moon")
     with pytest.raises(ValueError, match="needs a dataset folder"):
-        gym.make("nico_shake_env:NicoShake-v0", backend="replay")
+        gym.make("nico_shake_env:NicoShake-v1", backend="replay")
     with pytest.raises(ValueError, match=r"capsules \['gravel-1'\] are not among the replay backend's"):
-        gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=dataset, capsules=["gravel-1"])
+        gym.make("nico_shake_env:NicoShake-v1", backend="replay", dataset=dataset, capsules=["gravel-1"])
     with pytest.raises(ValueError, match="at least one capsule"):
-        gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=dataset, capsules=[])
+        gym.make("nico_shake_env:NicoShake-v1", backend="replay", dataset=dataset, capsules=[])
     with pytest.raises(ValueError, match="cost_per_second must be at least 0"):
         _make("replay", dataset, cost_per_second=-1)
     with pytest.raises(ValueError, match="dataset is for backend='replay'"):
-        gym.make("nico_shake_env:NicoShake-v0", backend="sim", dataset=dataset)
+        gym.make("nico_shake_env:NicoShake-v1", backend="sim", dataset=dataset)
     with pytest.raises(TypeError, match="backend must be a name"):
-        gym.make("nico_shake_env:NicoShake-v0", backend=object())
-    with pytest.raises(FileNotFoundError, match="python -m jobs.data"):
-        gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=dataset / "not-recorded")
+        gym.make("nico_shake_env:NicoShake-v1", backend=object())
+    with pytest.raises(FileNotFoundError, match="python -m nico_shake_env.jobs.data"):
+        gym.make("nico_shake_env:NicoShake-v1", backend="replay", dataset=dataset / "not-recorded")
 
 
 def test_every_backend_keeps_the_backend_contract(dataset):
@@ -194,15 +194,15 @@ def paper_dataset(tmp_path_factory):
 
 def test_a_replay_env_refuses_a_grid_its_dataset_cannot_serve(paper_dataset):
     with pytest.raises(ValueError, match=r"cannot serve .*\(45.0, 0.75\).* it holds \[\(0.0, 1.0\), \(90.0, 1.0\)\]"):
-        gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=paper_dataset)
+        gym.make("nico_shake_env:NicoShake-v1", backend="replay", dataset=paper_dataset)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         for _ in "ab":  # warned once, not once per env
-            gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=paper_dataset, angles=(0, 90),
+            gym.make("nico_shake_env:NicoShake-v1", backend="replay", dataset=paper_dataset, angles=(0, 90),
                      frequencies=(0.75, 1.0))
     neighbour = [str(w.message) for w in caught if "nearest recorded" in str(w.message)]
     assert len(neighbour) == 1 and "(0.0, 0.75) by (0.0, 1.0)" in neighbour[0], neighbour
-    env = gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=paper_dataset, angles=(0, 90),
+    env = gym.make("nico_shake_env:NicoShake-v1", backend="replay", dataset=paper_dataset, angles=(0, 90),
                    frequencies=(1.0,))
     env.reset(seed=0)
     assert env.step(1)[4]["shakes"] == 1
@@ -226,7 +226,7 @@ def test_a_dataset_re_recorded_in_its_folder_is_not_served_stale(tmp_path):
 
 def test_missing_checkpoint_says_how_to_make_one(tmp_path):
     with pytest.raises(FileNotFoundError, match="train_default"):
-        gym.make("nico_shake_env:NicoShake-v0", sensing=tmp_path / "none.pt")
+        gym.make("nico_shake_env:NicoShake-v1", sensing=tmp_path / "none.pt")
 
 
 def test_core_trained_on_another_simulator_is_refused(dataset, tmp_path):
@@ -236,17 +236,17 @@ def test_core_trained_on_another_simulator_is_refused(dataset, tmp_path):
     from classifiers import SensingCore
 
     core = SensingCore.load_default()
-    envs = [gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=dataset, sensing=core) for _ in "ab"]
+    envs = [gym.make("nico_shake_env:NicoShake-v1", backend="replay", dataset=dataset, sensing=core) for _ in "ab"]
     assert len({id(core), *(id(e.unwrapped.sensing) for e in envs)}) == 3  # each env its own recurrent state
     core.fingerprint = dict(core.fingerprint, sim_version="0-old")
     with pytest.raises(ValueError, match="simulator version 0-old"):
-        gym.make("nico_shake_env:NicoShake-v0", sensing=core)
+        gym.make("nico_shake_env:NicoShake-v1", sensing=core)
     old = shutil.copytree(dataset, tmp_path / "old")  # a replay dataset recorded by another simulator
     info = json.loads((old / "dataset.json").read_text())
     info["backend_settings"]["sim_version"] = "0-old"
     (old / "dataset.json").write_text(json.dumps(info))
     with pytest.raises(ValueError, match="replay backend's audio is from version 0-old"):
-        gym.make("nico_shake_env:NicoShake-v0", backend="replay", dataset=old)
+        gym.make("nico_shake_env:NicoShake-v1", backend="replay", dataset=old)
 
 
 def test_pickle_round_trip(dataset):
@@ -262,7 +262,7 @@ def test_subproc_vec_env_with_spawn(dataset):
     vec.seed(0)
     obs = vec.reset()
     obs, rewards, dones, infos = vec.step(np.array([1, 0]))
-    assert obs.shape == (2, 16) and dones[1] and not dones[0]
+    assert obs.shape == (2, 26) and dones[1] and not dones[0]
     vec.close()
 
 
@@ -435,8 +435,8 @@ def test_a_datasets_embeddings_can_be_filled_for_another_core(dataset, tmp_path,
 def test_belief_noise_perturbs_only_the_belief_and_keeps_its_sense(dataset):
     from nico_shake_env.wrappers import BeliefNoise
 
-    clean = _make("replay", dataset, "NicoShake-v1").unwrapped
-    noisy = BeliefNoise(_make("replay", dataset, "NicoShake-v1").unwrapped, sigma=0.5)
+    clean = _make("replay", dataset).unwrapped
+    noisy = BeliefNoise(_make("replay", dataset).unwrapped, sigma=0.5)
     _strict(gym_check_env, noisy, skip_render_check=True, allowed=("We recommend using the raw environment",))
     runs = [_rollout(env, 7, [3, 3, 0]) for env in (clean, noisy, noisy)]
     assert _same(runs[1], runs[2])  # the same seed, the same noise

@@ -55,7 +55,7 @@ import policies
 for module in (nico_shake_env, classifiers, policies):
     assert Path(module.__file__).resolve().is_relative_to(site), f"{module.__name__} from {module.__file__}"
 
-env = gym.make("NicoShake-v0", noise_gain=0.1)
+env = gym.make("NicoShake-v1", noise_gain=0.1)
 obs, info = env.reset(seed=0)
 obs, reward, terminated, truncated, info = env.step(1)
 env.close()
@@ -82,6 +82,7 @@ def test_installed_wheel_runs_an_episode_outside_the_checkout(tmp_path):
     missing = [name for name in PACKAGE_DATA if not list(site.glob(name))]
     assert not missing, f"not in the wheel: {missing}"
     assert not (site / "tests").exists() and not (site / "recordings").exists()  # the real recordings stay out
+    assert not (site / "jobs").exists() and (pkg / "jobs" / "data.py").is_file() and (pkg / "evaluation").is_dir()
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "PYTHONSAFEPATH")}
     env.update(PYTHONPATH=str(site), MUJOCO_GL="osmesa", PYTHONNOUSERSITE="1")
     done = _run([sys.executable, "-c", EPISODE, str(site), str(ROOT)], cwd=elsewhere, env=env)

@@ -338,7 +338,7 @@ def test_both_env_checkers_pass_with_the_dry_run_robot_made_from_plain_arguments
 
     # time scale 50: the checkers hand over 16 capsules; strokes then outrun pypot's 50 Hz dummy updates, which
     # delays them (the reach check waits) but does not change what the env observes
-    env = gym.make("nico_shake_env:NicoShake-v0", backend="nico", capsules=["rice-1", "coins-2", "sand-3"],
+    env = gym.make("nico_shake_env:NicoShake-v1", backend="nico", capsules=["rice-1", "coins-2", "sand-3"],
                    backend_kwargs={"dummy_io": True, "audio_file": str(known_wav[0]), "operator": "none",
                                    "time_scale": 50})
     backend = env.unwrapped.backend

@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 
 import nico_shake_env  # noqa: F401
-from jobs.benchmark import THRESHOLDS, fill_oracle, movement_headroom, paired
-from jobs.benchmark import main as evaluate_main
-from jobs.stats import iqm, paired_bootstrap, seed_summary, seeds_and_grasps_bootstrap
-from jobs.train import main as train_main
 from nico_shake_env import MATERIALS, ShakeCommand
-from nico_shake_env.bootstrap import group_bootstrap
+from nico_shake_env.evaluation.analyses import fill_oracle, movement_headroom, paired
+from nico_shake_env.evaluation.baselines import THRESHOLDS
+from nico_shake_env.evaluation.benchmark import main as evaluate_main
+from nico_shake_env.jobs.train import main as train_main
 from nico_shake_env.record import record
+from nico_shake_env.stats import group_bootstrap, iqm, paired_bootstrap, seed_summary, seeds_and_grasps_bootstrap
 from policies import (
     Episode,
     FillRulePolicy,
@@ -200,8 +200,8 @@ def test_paired_refuses_policies_that_played_other_episodes():
 
 
 def test_no_benchmark_clip_is_in_the_agent_or_the_core_data(tmp_path):
-    from jobs.data import AGENT, BENCHMARK, SENSING_DATA_SEED
     from nico_shake_env.dataset import open_dataset
+    from nico_shake_env.jobs.data import AGENT, BENCHMARK, SENSING_DATA_SEED
 
     assert len({SENSING_DATA_SEED, AGENT.seed, BENCHMARK.seed}) == 3
     assert AGENT.seed not in {BENCHMARK.seed + k for k in range(10)}  # the sweep's benchmark data seeds
@@ -218,9 +218,9 @@ def test_no_benchmark_clip_is_in_the_agent_or_the_core_data(tmp_path):
 
 
 def test_a_plan_folder_is_complete_with_every_clip_and_recorded_again_with_other_hand_overs(tmp_path):
-    from jobs.data import AGENT, GRID_SHAKES, _complete, _stale
     from nico_shake_env import SIM_VERSION
     from nico_shake_env.dataset import FORMAT_VERSION
+    from nico_shake_env.jobs.data import AGENT, GRID_SHAKES, _complete, _stale
     from nico_shake_env.record import plan_episodes
 
     order = [c.movement for c in plan_episodes("grid", ["coins-1"], shakes=GRID_SHAKES, handovers=1)[0].commands]
@@ -245,8 +245,8 @@ def test_a_plan_folder_is_complete_with_every_clip_and_recorded_again_with_other
 
 
 def test_the_benchmark_data_recorded_while_training_stop_after_a_hand_over_and_are_the_plans(tmp_path):
-    from jobs.data import BENCHMARK, GRID_SHAKES, recorded_meanwhile
     from nico_shake_env.dataset import open_dataset
+    from nico_shake_env.jobs.data import BENCHMARK, GRID_SHAKES, recorded_meanwhile
     from nico_shake_env.record import plan_episodes
 
     with recorded_meanwhile(BENCHMARK, tmp_path):
@@ -284,10 +284,10 @@ def test_benchmark_writes_the_fields_and_plays_every_policy_on_the_same_episodes
 
 def test_the_best_rule_scores_information_gain_and_the_rule_per_fill_on_grasps_they_were_not_chosen_on(
         agent_data, monkeypatch):
-    import jobs.benchmark as bench
+    import nico_shake_env.evaluation.analyses as analyses
 
     fitted, chosen, scored = [], [], {"infogain": [], "fill-rules": []}
-    fit, choose, roll = bench.fit_confusions, bench._choose_fill, bench.rollout
+    fit, choose, roll = analyses.fit_confusions, analyses._choose_fill, analyses.rollout
 
     def spy_fit(env, plan, **kw):
         fitted.append({h for _, h, _ in plan})
@@ -302,11 +302,11 @@ def test_the_best_rule_scores_information_gain_and_the_rule_per_fill_on_grasps_t
             scored[policy.name].append({h for _, h, _ in plan})
         return roll(policy, env, plan)
 
-    monkeypatch.setattr(bench, "fit_confusions", spy_fit)
-    monkeypatch.setattr(bench, "_choose_fill", spy_choose)
-    monkeypatch.setattr(bench, "rollout", spy_rollout)
+    monkeypatch.setattr(analyses, "fit_confusions", spy_fit)
+    monkeypatch.setattr(analyses, "_choose_fill", spy_choose)
+    monkeypatch.setattr(analyses, "rollout", spy_rollout)
     task = {"env_id": "nico_shake_env:NicoShake-v1", "shake_budget": BUDGET}
-    confusions, best = bench.choose_rules(agent_data, task, capsules=CAPS, episodes=1)
+    confusions, best = analyses.choose_rules(agent_data, task, capsules=CAPS, episodes=1)
     assert fitted[0] == {0, 1} and len(confusions) == 9  # what the benchmark plays hears every agent hand-over
     assert chosen[0] == {0, 1}  # and so are the rules per fill it plays
     for name in scored:  # each scored hand-over left out of its choice
@@ -393,7 +393,7 @@ def test_missing_model_says_how_to_train(tmp_path):
 
 def test_the_sweep_trains_seeds_plays_them_on_the_same_episodes_and_summarises_over_runs(dataset, agent_data,
                                                                                           tmp_path):
-    from jobs.sweep import main as sweep_main
+    from nico_shake_env.jobs.sweep import main as sweep_main
 
     out = sweep_main(["--seeds", "2", "--costs", "0.05,0.2", "--timesteps", "256", "--workers", "1",
                       "--agent-data", str(agent_data), "--benchmark-data", str(dataset), "--out", str(tmp_path),
@@ -442,9 +442,9 @@ def test_rules_read_off_one_trajectory_equal_their_own_rollouts(dataset):
 
 def test_the_agent_search_scores_each_trial_on_the_validation_data_and_writes_a_yml_that_trains(dataset, agent_data,
                                                                                                 tmp_path, capsys):
-    from jobs.benchmark import learned_rows
-    from jobs.search import main as search_main
-    from jobs.zoo import algo_kwargs, read_hyperparams
+    from nico_shake_env.evaluation.play import learned_rows
+    from nico_shake_env.jobs.search import main as search_main
+    from nico_shake_env.jobs.zoo import algo_kwargs, read_hyperparams
 
     def argv(validation=dataset):
         return ["--trials", "2", "--timesteps", "256", "--workers", "1", "--agent-data", str(agent_data),

@@ -126,7 +126,7 @@ def test_paper_material_net_starts_from_a_saved_one(ramp, tmp_path, refused):
 
 def test_pretraining_study_validates_on_training_recordings_and_resamples_whole_recordings():
     from classifiers.pretraining_study import validation_clips
-    from nico_shake_env.bootstrap import group_bootstrap
+    from nico_shake_env.stats import group_bootstrap
 
     groups = np.array(["a", "a", "a", "b", "c", "c"])
     held = validation_clips(groups, np.array([0, 1, 2, 3]), np.random.default_rng(0))

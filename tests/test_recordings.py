@@ -125,7 +125,7 @@ def test_replay_episodes_are_one_hand_over_deterministic_and_cycle_through_its_r
 
     (h, a, ids), (h2, b, _) = episode(3), episode(3)
     assert h == h2 and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
-    assert {handover_of[c] for c in ids} == {h}  # a real episode never mixes two grasps
+    assert {handover_of[c] for c in ids} == {h}  # a real episode never mixes two hand-overs
     assert len(set(ids[:2])) == 2 and sorted(ids[2:]) == sorted(ids[:2])  # its 2 clips at 0 deg, then again
     assert {episode(s)[0] for s in range(8)} == {0, 1}  # the hand-over is drawn from the generator
     assert episode(0, handover=1)[0] == 1

@@ -15,10 +15,10 @@ import pytest
 import torch
 from gymnasium import spaces
 
-from jobs.benchmark import _learned
-from jobs.benchmark import main as evaluate_main
-from jobs.train import main as train_main
-from jobs.zoo import algo_kwargs, env_wrapper, normalize_kwargs, read_hyperparams
+from nico_shake_env.evaluation.benchmark import main as evaluate_main
+from nico_shake_env.evaluation.play import learned_policies
+from nico_shake_env.jobs.train import main as train_main
+from nico_shake_env.jobs.zoo import algo_kwargs, env_wrapper, normalize_kwargs, read_hyperparams
 from policies.learned import LearnedPolicy, ModelFileError, SpacesMismatch
 
 OBS = spaces.Box(0.0, 1.0, (16,), np.float32)  # NicoShake's kinds of spaces, small
@@ -91,7 +91,8 @@ def _serialized(obj) -> str:
 
 
 def _statistics(path: Path, payload: Path | None = None, steps: int = 20) -> Path:
-    """VecNormalize statistics saved as ``jobs/train.py`` saves them; with ``payload``, one that creates it."""
+    """VecNormalize statistics saved as ``nico_shake_env.jobs.train`` saves them; with ``payload``, one that creates
+    it."""
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -229,9 +230,9 @@ def test_spaces_that_differ_are_refused_before_the_weights_are_read(ppo_zip, tmp
         LearnedPolicy(garbled, env=other)
     assert str(garbled) in str(refused.value)
     with pytest.raises(SpacesMismatch, match=re.escape(str(garbled))):  # as the benchmark loads its models
-        _learned(Toy(observation_space=spaces.Box(0.0, 2.0, (16,), np.float32)), {"learned": garbled})
+        learned_policies(Toy(observation_space=spaces.Box(0.0, 2.0, (16,), np.float32)), {"learned": garbled})
     with pytest.raises(ModelFileError, match="policy.pth"):  # the same spaces: the weights are read, and refused
-        _learned(Toy(), {"learned": garbled})
+        learned_policies(Toy(), {"learned": garbled})
 
 
 def test_evaluate_says_trusting_pickles_runs_their_code(capsys):

@@ -61,7 +61,7 @@ def test_a_killed_worker_is_retried_and_the_recording_completes_unchanged(local_
 
 
 def test_training_seeds_on_ray_give_the_local_sweep(local_ray, tmp_path):
-    from jobs.sweep import main as sweep_main
+    from nico_shake_env.jobs.sweep import main as sweep_main
 
     for name, seed in (("agent", 8), ("bench", 9)):
         record(tmp_path / name, protocol="grid", capsules=CAPS, shakes=18, handovers=1, seed=seed, progress=False)

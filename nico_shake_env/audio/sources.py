@@ -43,8 +43,8 @@ def shaped_noise(n: int, sample_rate: int, rng: np.random.Generator, response: R
 # Steady noise beds (servo broadband, office air conditioning and fans) are stationary: any stretch of them is as
 # good as any other. So each is made once, as a take of _TAKE_S seconds from a fixed seed that loops seamlessly
 # (it is synthesised in the frequency domain, hence periodic), and a shake hears a stretch starting at an offset
-# drawn from its Generator: the statistics of shaped_noise at a tenth of its cost (a 1 s shake needed four
-# 48 000-point FFTs of noise and the responses on every bin, 40 ms of its 170; measured).
+# drawn from its Generator: the statistics of shaped_noise at a tenth of its cost (made anew, a 1 s shake's noise
+# needs four 48 000-point FFTs and the responses on every bin, 40 ms of the shake's 170; measured).
 _TAKE_S = 8.0
 _TAKE_SEED = 2018
 _TAKES: dict[tuple[str, int], np.ndarray] = {}

@@ -29,7 +29,7 @@ class Backend(Protocol):
     capsule_ids : tuple of str
         The capsules it can be loaded with.
     handover : int or None
-        The recorded hand-over being replayed; None where every ``load`` is a new grasp (simulator, robot).
+        The recorded hand-over being replayed; None where every ``load`` is a new hand-over (simulator, robot).
     settings : dict
         What a dataset recorded from it, or a result computed on it, must say about it.
     """
@@ -55,7 +55,7 @@ class Backend(Protocol):
         """Hand ``capsule`` over; later draws come from ``rng``; external noise at ``noise_gain`` (None: unchanged).
 
         ``handover``: replay plays that recorded hand-over (None: one drawn from ``rng``); a live backend makes a
-        new grasp whatever it is."""
+        new hand-over whatever it is."""
 
     def shake(self, command: ShakeCommand) -> Recording:
         """Shake the loaded capsule as ``command`` says: one segment of audio per shake."""

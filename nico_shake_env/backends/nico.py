@@ -81,7 +81,7 @@ class NicoBackend:
     name = "nico"
     sample_rate = SAMPLE_RATE
     sim_version = None  # real audio
-    handover = None  # every load is a new grasp
+    handover = None  # every load is a new hand-over
     capsule_ids = tuple(c.id for c in CAPSULES)  # the paper's set, as labels for what the operator hands over
 
     def __init__(

@@ -1,7 +1,7 @@
 """Replaying a recorded dataset as if the robot were shaking: the backend agents train on.
 
 An episode is one recorded hand-over: ``load(capsule, rng)`` draws one of the capsule's hand-overs (or takes
-``handover=``) and plays only its clips, as a real episode never mixes two grasps. ``shake(command)``
+``handover=``) and plays only its clips, as a real episode never mixes two hand-overs. ``shake(command)``
 returns, for each of the command's shakes, a clip of that hand-over at the nearest recorded movement.
 *Nearest* is lexicographic: first the recorded wrist angle closest to the command's, then, among those clips,
 the recorded frequency closest on a log scale; a command farther than ``max_angle_deg`` or a factor
@@ -60,8 +60,8 @@ class ReplayBackend:
         if not (Path(dataset_dir) / "dataset.json").is_file():
             raise FileNotFoundError(
                 f"no dataset in {dataset_dir} (dataset.json is missing). The default data of train_agent.py and "
-                "evaluate.py are recorded by `python -m jobs.data` (or on their first run); any other dataset by "
-                f"`python -m nico_shake_env.record --out {dataset_dir} --protocol grid ...`")
+                "evaluate.py are recorded by `python -m nico_shake_env.jobs.data` (or on their first run); any other "
+                f"dataset by `python -m nico_shake_env.record --out {dataset_dir} --protocol grid ...`")
         self.noise = ExternalNoise(noise_gain, noise_dir)
         self.dataset = open_dataset(dataset_dir)
         self.sample_rate = _check_replayable(self.dataset)

@@ -92,7 +92,7 @@ class SimBackend:
         self.load_timings: dict[str, float] = {}  # "wall", "cpu" seconds of the last hand-over (scene build excluded)
 
     sim_version = SIM_VERSION
-    handover = None  # every load is a new grasp
+    handover = None  # every load is a new hand-over
     capsule_ids = tuple(c.id for c in CAPSULES)
 
     @property
@@ -110,7 +110,7 @@ class SimBackend:
 
     def load(self, capsule_or_id: Capsule | str, rng: np.random.Generator | None = None, *,
              noise_gain: float | None = None, handover: int | None = None) -> None:
-        """Hand ``capsule`` to the robot: a new grasp, new grain arrangement and new draws from ``rng``."""
+        """Hand ``capsule`` to the robot: a new hand-over, new grain arrangement and new draws from ``rng``."""
         capsule = get_capsule(capsule_or_id)
         if rng is not None:
             self._rng = rng

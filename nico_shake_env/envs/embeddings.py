@@ -18,6 +18,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from classifiers import SensingCore
+from classifiers.checkpoint import weights_sha256
+
 from ..dataset import Dataset, open_dataset
 from ..dataset.embeddings_file import cache_file, read_embeddings, write_embeddings
 from ..parallel import ordered_map
@@ -31,8 +34,6 @@ _ON_DISK: dict[Path, int] = {}  # cache file -> how many embeddings it holds (re
 def weights_key(core) -> str:
     """The sha256 of a sensing core's weights (its checkpoint's ``weights_sha256``): cores copied from one checkpoint
     share their clips' embeddings."""
-    from classifiers.checkpoint import weights_sha256
-
     return weights_sha256(core.model.state_dict())
 
 
@@ -100,8 +101,6 @@ def fill(dataset_root: str | Path, *, workers: int = 2, sensing: str | Path | No
 
 def _load(sensing: str | Path | None):
     """The core of a checkpoint, or the shipped one."""
-    from classifiers import SensingCore
-
     return SensingCore.load_default() if sensing is None else SensingCore.load(sensing)
 
 

@@ -14,6 +14,8 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
+from classifiers import SensingCore
+
 from ..backends import BACKENDS, ReplayBackend, make_backend
 from ..capsules import MATERIALS, get_capsule
 from ..commands import (
@@ -110,7 +112,17 @@ class NicoShakeEnv(gym.Env, EzPickle):
 
     ## Version History
 
-    * v0: initial version.
+    An id's number goes up when its observation, actions, rewards, episode rules, or the simulator or sensing core
+    it runs by default change.
+
+    * v1 (cbe74de, current): :class:`~nico_shake_env.envs.shake_v1.NicoShakeEnvV1`, this observation plus the
+      belief's entropy and the shakes per movement.
+    * v0 (5a9dd1c): initial version.
+
+    Both run simulator 7 (``SIM_VERSION``, ac9d639) and the shipped sensing core ``c87082015349446d`` (its
+    fingerprint id; 889da51). Simulators 1-6 and their cores ran under these ids without a bump, as did two changes
+    to v0 before v1 (observation 13 scaled to the grid's longest episode, 5866e24; a replay episode one recorded
+    hand-over, c564aa6); see docs/changelog.md.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
@@ -410,8 +422,6 @@ def _make_backend(name, backend_kwargs, dataset, noise_gain, noise_dir):
 
 
 def _make_sensing(sensing):
-    from classifiers import SensingCore
-
     if sensing is None:
         core = SensingCore.load_default()
     elif isinstance(sensing, str | Path):

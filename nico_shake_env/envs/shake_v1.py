@@ -30,8 +30,12 @@ class NicoShakeEnvV1(NicoShakeEnv):
 
     ## Version History
 
-    * v1: the observation adds the belief's entropy and the shakes per movement.
-    * v0: initial version.
+    * v1 (cbe74de, current): the observation adds the belief's entropy and the shakes per movement.
+    * v0 (5a9dd1c): initial version.
+
+    Both run simulator 7 (``SIM_VERSION``, ac9d639) and the shipped sensing core ``c87082015349446d`` (its
+    fingerprint id; 889da51). Simulators 1-6 and their cores ran under these ids without a bump; see
+    docs/changelog.md and :class:`~nico_shake_env.envs.shake_v0.NicoShakeEnv`.
     """
 
     def _n_obs(self) -> int:

@@ -1,3 +1,5 @@
-"""The main job's orchestration: the data plan, recording on first use, rl-zoo3 hyperparameters, callbacks,
-plots and the benchmark runner. ``train_agent.py`` and ``evaluate.py`` are thin faces over
-:func:`jobs.train.main` and :func:`jobs.benchmark.main`; ``python -m jobs.data`` records the default datasets."""
+"""The main job's orchestration: the data plan and recording on first use (:mod:`.data`), rl-zoo3 hyperparameters
+(:mod:`.zoo`), training (:mod:`.train`, with :mod:`.callbacks`), the multi-seed sweep (:mod:`.sweep`) and the search
+of PPO's hyperparameters (:mod:`.search`). ``train_agent.py`` is a thin face over :func:`.train.main` (as
+``evaluate.py`` over :func:`nico_shake_env.evaluation.benchmark.main`); ``python -m nico_shake_env.jobs.data``
+records the default datasets."""

@@ -1,4 +1,4 @@
-"""What the jobs' command lines share."""
+"""What the command lines of the jobs and the benchmark share."""
 
 from __future__ import annotations
 

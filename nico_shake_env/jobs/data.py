@@ -4,7 +4,7 @@ The data stay apart: the shipped sensing core was trained on clips of seed :data
 trains on seed :data:`AGENT_DATA_SEED` and the benchmark plays seed :data:`BENCHMARK_DATA_SEED`. The datasets
 live under a data root (default ``data/`` under the folder a job runs from)::
 
-    python -m jobs.data [--root data] [--only agent-train,benchmark] [--workers 2]
+    python -m nico_shake_env.jobs.data [--root data] [--only agent-train,benchmark] [--workers 2]
 """
 
 from __future__ import annotations
@@ -17,7 +17,9 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from nico_shake_env.cli import refuses_bad_input
+from .. import CAPSULES, SIM_VERSION
+from ..cli import refuses_bad_input
+from ..dataset import FORMAT_VERSION, recorded_sim_version
 
 __all__ = ["AGENT", "BENCHMARK", "DATA_ROOT", "DATASETS", "PlannedDataset", "SENSING_DATA_SEED", "ensure_dataset",
            "main", "recorded_meanwhile"]
@@ -68,7 +70,7 @@ def ensure_dataset(planned: PlannedDataset, root: str | Path = DATA_ROOT, *, wor
     on ``workers`` processes and kept beside it (:func:`nico_shake_env.envs.embeddings.fill`), so the replay envs
     that train and benchmark on it never wait for an encoding.
     """
-    from nico_shake_env.envs import embeddings
+    from ..envs import embeddings  # here, not at import: the recorder child need not load the sensing core
 
     path = planned.path(root)
     if not _complete(path, planned):
@@ -101,7 +103,7 @@ def recorded_meanwhile(planned: PlannedDataset, root: str | Path = DATA_ROOT) ->
 def _recorder(planned: PlannedDataset, path: Path, **kwargs) -> multiprocessing.Process:
     """A started child process that records (or resumes) ``planned`` into ``path``, a stale folder moved aside first
     (never deleted). The child, not this process, loads the simulator (MuJoCo and the synthesis)."""
-    from nico_shake_env.record import record
+    from ..record import record  # here, not at import: only the recorder child loads the simulator
 
     if (stale := _stale(path, planned)) is not None:
         aside = next(path.with_name(f"{path.name}.old-{n}") for n in range(1, 10_000)
@@ -123,8 +125,6 @@ def _check(child: multiprocessing.Process, path: Path) -> None:
 def _complete(path: Path, planned: PlannedDataset) -> bool:
     """Whether ``path`` is ``planned``, recorded by this simulator, with every clip in its manifest: then no recorder
     is started (its process would load the simulator, about 4 s, to find nothing to do)."""
-    from nico_shake_env import CAPSULES
-
     manifest = path / "manifest.csv"
     if not manifest.is_file() or _stale(path, planned) is not None:
         return False
@@ -136,9 +136,7 @@ def _complete(path: Path, planned: PlannedDataset) -> bool:
 def _stale(path: Path, planned: PlannedDataset) -> str | None:
     """How the dataset at ``path`` differs from ``planned`` (format and simulator version, shakes, seed, hand-overs,
     the order of a hand-over's shakes), or None."""
-    from nico_shake_env import CAPSULES, SIM_VERSION
-    from nico_shake_env.dataset import FORMAT_VERSION, recorded_sim_version
-    from nico_shake_env.record import plan_episodes
+    from ..record import plan_episodes
 
     meta = path / "dataset.json"
     if not meta.is_file():
@@ -159,7 +157,8 @@ def _stale(path: Path, planned: PlannedDataset) -> str | None:
 
 @refuses_bad_input
 def main(argv: list[str] | None = None) -> list[Path]:
-    parser = argparse.ArgumentParser(prog="python -m jobs.data", description="Record the main job's datasets.")
+    parser = argparse.ArgumentParser(prog="python -m nico_shake_env.jobs.data",
+                                     description="Record the main job's datasets.")
     parser.add_argument("--root", type=Path, default=DATA_ROOT, help="folder of the datasets (default: %(default)s)")
     parser.add_argument("--only", default=",".join(DATASETS), help="comma-separated (default: %(default)s)")
     parser.add_argument("--workers", type=int, default=2)

@@ -1,13 +1,13 @@
-"""``python -m jobs.search``: Optuna's TPE over PPO's hyperparameters, each trial an agent scored on validation data.
+"""``python -m nico_shake_env.jobs.search``: Optuna's TPE over PPO's hyperparameters, each trial scored on validation.
 
-    python -m jobs.search --trials 20 --validation-data data/validation-s30 [--timesteps N]
-                          [--workers 2] [--agent-data DIR] [--conf-file YML] [--out runs/search]
+    python -m nico_shake_env.jobs.search --trials 20 --validation-data data/validation-s30 [--timesteps N]
+                                         [--workers 2] [--agent-data DIR] [--conf-file YML] [--out runs/search]
 
 Each trial trains one agent on the agent's data (the yml's hyperparameters with the trial's values, its seed the
 trial's number) and scores it by its mean return at the task's cost on every hand-over of the validation datasets,
 4 episodes each: grasps neither the agent nor the sensing core heard, as on a benchmark, but not the benchmark's.
 A dataset that chose hyperparameters validates from then on; the claim is measured on benchmark data recorded
-afterwards (``python -m jobs.sweep --conf-file OUT/best.yml --benchmark-data ...``).
+afterwards (``python -m nico_shake_env.jobs.sweep --conf-file OUT/best.yml --benchmark-data ...``).
 
 One agent's score is noisy (agents of one configuration differ by about 0.012 in mean return from seed to seed),
 and the best of many trials is the luckiest as much as the best: so the ``--confirm`` best trials are trained again
@@ -33,11 +33,14 @@ import numpy as np
 import yaml
 
 from classifiers.tpe import journal_storage, optimize_shared
-from nico_shake_env.cli import refuses_bad_input
-from nico_shake_env.parallel import ordered_map
 
+from ..cli import refuses_bad_input
+from ..envs import embeddings
+from ..evaluation.play import learned_rows
+from ..parallel import ordered_map
 from .cli import parse_pairs
 from .data import AGENT, DATA_ROOT, ensure_dataset
+from .sweep import TASK_COST
 from .zoo import ENV_ID, conf_file, read_hyperparams
 
 __all__ = ["SearchJob", "main", "run_search_worker", "suggest"]
@@ -81,8 +84,6 @@ class SearchJob:
 
 def _score(job: SearchJob, model: Path) -> list[float]:
     """The agent's mean return on each validation dataset."""
-    from .benchmark import learned_rows
-
     task = {"env_id": f"nico_shake_env:{ENV_ID}", **{k: v for k, v in job.env_kwargs.items() if k != "capsules"}}
     return [learned_rows(Path(v), task, {"learned": model}, episodes=job.episodes)["learned"]["mean_return"]
             for v in job.validation]
@@ -125,12 +126,8 @@ def main(argv: list[str] | None = None) -> dict:
     import torch
     from optuna.trial import TrialState
 
-    import nico_shake_env  # noqa: F401  (registers the envs)
-    from nico_shake_env.envs import embeddings
-
-    from .sweep import TASK_COST
-
-    parser = argparse.ArgumentParser(prog="python -m jobs.search", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m nico_shake_env.jobs.search",
+                                     description=__doc__.splitlines()[0])
     parser.add_argument("--trials", type=int, default=24)
     parser.add_argument("--validation-data", required=True, help="comma-separated dataset folders to score on")
     parser.add_argument("--timesteps", type=int, default=None, help="per trial (default: n_timesteps of the yml)")
@@ -186,7 +183,7 @@ def main(argv: list[str] | None = None) -> dict:
         how = f"mean return {best['value']:.3f}"
     entry = {**read_hyperparams(conf), **best["hyperparams"]}
     (args.out / "best.yml").write_text(
-        f"# jobs.search's best trial ({best['number']}, {how} on {', '.join(validation)}),\n"
+        f"# nico_shake_env.jobs.search's best trial ({best['number']}, {how} on {', '.join(validation)}),\n"
         f"# over {conf}\n" + yaml.safe_dump({ENV_ID: entry}, sort_keys=False))
     result = {"trials": [{"number": t.number, "value": t.value, **t.user_attrs} for t in trials],
               "confirmed": confirmed, "best": best,

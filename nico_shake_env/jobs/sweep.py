@@ -1,8 +1,8 @@
-"""``python -m jobs.sweep``: the learned-versus-rules claim over training seeds and benchmark data seeds, and
-the trade-off over shaking costs.
+"""``python -m nico_shake_env.jobs.sweep``: the learned-versus-rules claim over training seeds and benchmark data
+seeds, and the trade-off over shaking costs.
 
-    python -m jobs.sweep --seeds 5 --data-seeds 2 [--costs 0.05,0.1,0.2] [--timesteps N] [--workers 2]
-                         [--conf-file YML] [--executor ray [--ray-address ADDR]]
+    python -m nico_shake_env.jobs.sweep --seeds 5 --data-seeds 2 [--costs 0.05,0.1,0.2] [--timesteps N]
+                                        [--workers 2] [--conf-file YML] [--executor ray [--ray-address ADDR]]
 
 Trains one agent per (shaking cost, training seed) on the plan's agent data (resumable: a seed whose
 ``model.zip`` exists is not trained again), chooses the rules once on the agent's data at the task's cost (the
@@ -12,8 +12,8 @@ Writes to ``--out``: ``sweep.json`` (per run, the learned policy's row, its pair
 rule and the hindsight-best rule, the verdict, and its return on the agent's data; over runs, mean and IQM with
 bootstrap intervals, and the paired differences with an interval that resamples training seeds and grasps alike;
 per data seed, what knowing the fill is worth to the rules and what hearing it is,
-:func:`jobs.benchmark.fill_oracle`), ``sweep.md`` and ``pareto.png`` (accuracy against mean seconds: the learned
-agents at each cost against the rules' fronts).
+:func:`nico_shake_env.evaluation.analyses.fill_oracle`), ``sweep.md`` and ``pareto.png`` (accuracy against mean
+seconds: the learned agents at each cost against the rules' fronts).
 """
 
 from __future__ import annotations
@@ -23,14 +23,16 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
-from nico_shake_env.cli import refuses_bad_input
-from nico_shake_env.parallel import EXECUTORS, ordered_map
+import torch
 
-from .benchmark import choose_rules, fill_oracle, learned_rows, measure, report
+from ..cli import refuses_bad_input
+from ..evaluation.analyses import analyse, choose_rules, fill_oracle
+from ..evaluation.play import learned_rows, measure
+from ..evaluation.plots import pareto_plot
+from ..parallel import EXECUTORS, ordered_map
+from ..stats import seed_summary, seeds_and_grasps_bootstrap
 from .cli import parse_pairs
 from .data import AGENT, BENCHMARK, DATA_ROOT, PlannedDataset, ensure_dataset
-from .plots import pareto_plot
-from .stats import seed_summary, seeds_and_grasps_bootstrap
 from .zoo import ENV_ID
 
 __all__ = ["benchmark_data", "main"]
@@ -39,7 +41,7 @@ TASK_COST = 0.05  # the env's default shaking cost: the task every policy is mea
 
 
 def benchmark_data(k: int) -> PlannedDataset:
-    """The ``k``-th benchmark data seed of the plan (k = 0 is :data:`jobs.data.BENCHMARK`)."""
+    """The ``k``-th benchmark data seed of the plan (k = 0 is :data:`nico_shake_env.jobs.data.BENCHMARK`)."""
     return BENCHMARK if k == 0 else replace(BENCHMARK, name=f"benchmark-{k}", seed=BENCHMARK.seed + k)
 
 
@@ -65,11 +67,7 @@ def _run_row(result: dict, on_agent_data: dict) -> dict:
 
 @refuses_bad_input
 def main(argv: list[str] | None = None) -> dict:
-    import torch
-
-    import nico_shake_env  # noqa: F401  (registers the envs)
-
-    parser = argparse.ArgumentParser(prog="python -m jobs.sweep", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m nico_shake_env.jobs.sweep", description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5, help="training seeds (default: %(default)s)")
     parser.add_argument("--data-seeds", type=int, default=2, help="benchmark data seeds (default: %(default)s)")
     parser.add_argument("--costs", default=f"{TASK_COST:g},0.1,0.2", help="shaking costs to train at (Pareto plot)")
@@ -121,7 +119,7 @@ def main(argv: list[str] | None = None) -> dict:
         oracles.append({"data_seed": k, **fill_oracle(episodes, best_rule)})
         for name in models:
             cost, seed = name.split("@cost")[1].split("/seed")
-            result, _ = report(rows, episodes, plan, best_rule, learned=name)
+            result, _ = analyse(rows, episodes, plan, best_rule, learned=name)
             row = {}
             if name in claimed:
                 row = _run_row(result, there[name])

@@ -2,8 +2,8 @@
 
 Defaults need nothing but the repository: PPO with ``hyperparams/ppo.yml`` (rl-zoo3's format, read from the
 folder the job runs in, or ``--conf-file``), the shipped sensing core, and the agent's replay dataset of the
-data plan (:mod:`jobs.data`), recorded from the simulator under ``--data-root`` on first use. While the agent trains
-(on one core), the plan's benchmark data are recorded on the other, for ``evaluate.py`` next
+data plan (:mod:`nico_shake_env.jobs.data`), recorded from the simulator under ``--data-root`` on first use. While
+the agent trains (on one core), the plan's benchmark data are recorded on the other, for ``evaluate.py`` next
 (``--no-benchmark-meanwhile``: not).
 
 Writes to ``--out``: ``model.zip``, ``best_model.zip`` (by the eval callback), ``config.json`` (the exact
@@ -18,6 +18,10 @@ import time
 from contextlib import nullcontext
 from pathlib import Path
 
+from policies.learned import ALGOS, algo_class
+
+from ..evaluation.plots import learning_curve
+from .callbacks import ShakeEvalCallback
 from .cli import parse_pairs
 from .data import AGENT, BENCHMARK, DATA_ROOT, DATASETS, SENSING_DATA_SEED, ensure_dataset, recorded_meanwhile
 from .zoo import ENV_ID, algo_kwargs, conf_file, env_wrapper, normalize_kwargs, read_hyperparams
@@ -50,18 +54,12 @@ def train(
     override its entries. The replay dataset: ``dataset``, else ``env_kwargs``', else the plan's agent data under
     ``data_root`` when given, else the yml's, else the plan's under ``data/``; the plan's are recorded if missing.
     ``benchmark_meanwhile``: when training on the plan's agent data, record the plan's benchmark data beside it on
-    the core training leaves idle (:func:`jobs.data.recorded_meanwhile`), as the main job does.
+    the core training leaves idle (:func:`nico_shake_env.jobs.data.recorded_meanwhile`), as the main job does.
     """
     import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
-
-    import nico_shake_env  # noqa: F401  (registers the envs)
-    from policies.learned import algo_class
-
-    from .callbacks import ShakeEvalCallback
-    from .plots import learning_curve
 
     torch.set_num_threads(1)
     out = Path(out)
@@ -132,8 +130,6 @@ def train(
 
 
 def main(argv: list[str] | None = None) -> Path:
-    from policies.learned import ALGOS
-
     parser = argparse.ArgumentParser(prog="train_agent.py", description=__doc__.splitlines()[0])
     parser.add_argument("--algo", default="ppo", choices=ALGOS)
     parser.add_argument("--env", default=ENV_ID, choices=("NicoShake-v0", "NicoShake-v1"))

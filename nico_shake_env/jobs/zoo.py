@@ -9,6 +9,8 @@ from pathlib import Path
 
 import yaml
 
+from policies.learned import algo_class
+
 __all__ = ["CLASSES", "ENV_ID", "WRAPPER_PACKAGES", "ZOO_KEYS", "algo_kwargs", "conf_file", "env_wrapper",
            "normalize_kwargs", "parse_expression", "read_hyperparams"]
 
@@ -96,8 +98,6 @@ def _classes() -> dict[str, type]:
 def algo_kwargs(algo: str, params: dict, where: str = "hyperparameters") -> dict:
     """The keyword arguments of ``algo`` (see ``policies.ALGOS``) from rl-zoo3 hyperparameters (of ``where``); a key
     it does not take is an error."""
-    from policies.learned import algo_class
-
     accepted = set(inspect.signature(algo_class(algo)).parameters) - {"policy", "env", "seed"}
     if unknown := sorted(set(params) - accepted - set(ZOO_KEYS)):
         raise ValueError(f"hyperparameters {unknown} are not arguments of {algo} (nor rl-zoo3's {list(ZOO_KEYS)})")

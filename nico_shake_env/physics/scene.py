@@ -34,12 +34,11 @@ MAX_FILL = 0.18  # the proxies' bounding spheres take at most this share of the 
 GRANULAR_PROXIES = 6
 MAX_PROXIES = 8
 
-# 3 ms steps, as scene.xml says (set here so that the contact time constant below follows it). Simulator 2 stepped
-# 2 ms: 3 ms costs a shake 1.7x fewer CPU seconds. At 0 degrees the impacts' count stays within 12 % and their
+# 3 ms steps, as scene.xml says (set here so that the contact time constant below follows it): a shake costs 1.7x
+# fewer CPU seconds than with 2 ms steps. Against 2 ms, at 0 degrees the impacts' count stays within 12 % and their
 # summed speed within 10 %; at 90 degrees there are up to 22 % more, with up to 37 % more summed speed (coins, stone,
-# rice, plastic). At 3 ms and simulator 2's 8 mm walls a light herbs proxy blew out of the shell at 0 degrees, 2 Hz;
-# 12 mm walls keep every grain in (benchmarks/containment.py, 0 escapes in 330 runs), and 4 ms steps lose a gravel
-# proxy even behind 14 mm walls.
+# rice, plastic). At 3 ms a light herbs proxy left 8 mm walls at 0 degrees, 2 Hz (measured); WALL's 12 mm keep every
+# grain in (benchmarks/containment.py, 0 escapes in 330 runs), and 4 ms steps lose a gravel proxy even behind 14 mm.
 TIMESTEP_S = 0.003
 # Contact dynamics: MuJoCo's timeconst must be at least two steps. Contacts are critically damped: with
 # an underdamped ratio (which would give the grains their restitution) a resting pile never came to rest

@@ -13,7 +13,7 @@ from .trajectory import ELBOW_LOW_DEG, ServoPlan
 
 __all__ = ["PhysicsLog", "Shaker", "interior_distance"]
 
-SETTLE_S = 0.5  # after a handover the contents fall to rest before the first shake
+SETTLE_S = 0.5  # after a hand-over the contents fall to rest before the first shake
 GRASP_TILT_DEG = 6.0  # the operator's hand-over is never the same: capsule tilt in the fingers
 GRASP_OFFSET_M = 0.003
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS  # what rollout returns per step: time, qpos, qvel, ...
@@ -77,7 +77,7 @@ class Shaker:
         return float(self.data.qpos[self.scene.wrist_qpos])
 
     def handover(self, rng: np.random.Generator) -> None:
-        """Put the capsule in the hand anew (random grasp), scatter its contents inside and let them settle."""
+        """Hand the capsule over anew: put it in the hand at a random pose, scatter its contents and let them settle."""
         scene, m, d = self.scene, self.scene.model, self.data
         axis_roll = rng.uniform(0, 2 * np.pi)
         tilt = np.radians(rng.normal(0, GRASP_TILT_DEG, size=2))

@@ -29,7 +29,7 @@ JITTER_STROKE_DEG = 1.5
 JITTER_START_S = 0.012  # servo bus and controller latency, per stroke
 # A position servo does not move for an error inside its compliance margin: the MX-64 holds its goal to within a
 # few of its 0.088-degree steps, and the simulated wrist settles to within 0.01 degree of its reference. A tilt
-# smaller than this is no tilt (it was compared with 1e-6 rad, so the pre-roll ran again on every command).
+# smaller than this is no tilt (against a threshold of 1e-6 rad, that settling error would pre-roll every command).
 WRIST_DEADBAND_RAD = np.radians(0.5)
 
 

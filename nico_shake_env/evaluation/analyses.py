@@ -1,0 +1,155 @@
+"""What the benchmark's episodes say: the rules chosen on the agent's data (:func:`choose_rules`), the learned policy's
+paired differences against every baseline (:func:`paired`) and the verdict on them, what choosing the movement
+could add (:func:`movement_headroom`) and what knowing the fill is worth (:func:`fill_oracle`), gathered in one
+benchmark's result by :func:`analyse`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from policies import Episode, FillRulePolicy, InfoGainPolicy, fit_confusions, rollout
+
+from ..stats import paired_bootstrap
+from .baselines import fill_rules, one_movement, rules
+from .play import episode_plan, play, replay_env
+
+__all__ = ["analyse", "choose_rules", "fill_oracle", "movement_headroom", "paired", "verdict"]
+
+
+def _mean_return(episodes: list[Episode], material: str | None = None) -> float:
+    """Mean return of ``episodes`` (of ``material``'s only, if given)."""
+    return float(np.mean([e.ret for e in episodes if material is None or e.material == material]))
+
+
+def _choose_fill(runs: dict[str, list[Episode]]) -> dict:
+    """On ``runs``' episodes of the one-movement rules: the rule of highest mean return (the opening) and each
+    material's rule of highest mean return there."""
+    materials = sorted({e.material for r in runs.values() for e in r})
+    return {"opening": max(runs, key=lambda n: _mean_return(runs[n])),
+            "by_material": {m: max(runs, key=lambda n: _mean_return(runs[n], m)) for m in materials}}
+
+
+def choose_rules(agent_data: Path, task: dict, *, noise_gain: float = 0.0, capsules=None, episodes: int = 4,
+                 seed: int = 1) -> tuple[dict, dict]:
+    """On the agent's training data: the information-gain confusions ({(angle, freq): (K, K)}), and the rule of
+    highest mean return there, ``{"name", "chosen_on": "agent-train", "mean_return_there", "opening",
+    "by_material"}``: ``opening`` is the one-movement rule of highest return there and ``by_material`` each
+    material's (the rule per fill heard plays them, :func:`fill_oracle` gives each material's episodes to its rule).
+
+    The information-gain rule's and the rule per fill's returns there are cross-fitted: each hand-over's episodes
+    are played with the confusions, or the rules, chosen on the other hand-overs, as the benchmark plays them on
+    grasps they were never chosen on (fitted and scored on the same episodes, they would be chosen for having
+    learnt their answers). Agent data of one hand-over per capsule leave both out of the choice.
+    """
+    env = replay_env(agent_data, noise_gain=noise_gain, capsules=capsules, **task)
+    plan = episode_plan(env, episodes, seed)
+    confusions = fit_confusions(env, plan)
+    policies = rules(env, confusions)
+    one = one_movement(policies)
+    runs = play(env, [p for p in policies if not isinstance(p, InfoGainPolicy)], plan)
+    fill = _choose_fill({p.name: runs[p.name] for p in one})
+    folds = sorted({h for _, h, _ in plan})
+    if len(folds) > 1:  # with one hand-over per capsule they cannot be scored on grasps they were not chosen on
+        crossed, heard = [], []
+        for h in folds:
+            fold = [e for e in plan if e[1] == h]
+            crossed += rollout(InfoGainPolicy(env, fit_confusions(env, [e for e in plan if e[1] != h])), env, fold)
+            others = {p.name: [e for e in runs[p.name] if e.handover != h] for p in one}
+            heard += rollout(fill_rules(one, _choose_fill(others)), env, fold)
+        runs[InfoGainPolicy.name], runs[FillRulePolicy.name] = crossed, heard
+    env.close()
+    best = max(runs, key=lambda n: _mean_return(runs[n]))
+    return confusions, {"name": best, "chosen_on": "agent-train", "mean_return_there": _mean_return(runs[best]),
+                        **fill}
+
+
+def paired(runs: dict[str, list[Episode]], of: str = "learned") -> dict[str, dict]:
+    """For policy ``of`` against every other: mean difference of return and of accuracy on the same episodes,
+    with paired bootstrap 95 % intervals over whole hand-overs, stratified by capsule."""
+    mine = runs[of]
+    groups = [(e.capsule, e.handover if e.handover is not None else e.seed) for e in mine]
+    strata = [e.capsule for e in mine]
+    out = {}
+    for name, theirs in runs.items():
+        if name == of:
+            continue
+        if [(e.capsule, e.handover, e.seed) for e in theirs] != [(e.capsule, e.handover, e.seed) for e in mine]:
+            raise ValueError(f"{name} and {of} did not play the same episodes: no paired comparison")
+        ret, ret_ci = paired_bootstrap([a.ret - b.ret for a, b in zip(mine, theirs, strict=True)], groups, strata)
+        acc, acc_ci = paired_bootstrap([float(a.correct) - float(b.correct) for a, b in zip(mine, theirs, strict=True)],
+                                       groups, strata)
+        out[name] = {"return_diff": ret, "return_diff_ci95": list(ret_ci), "accuracy_diff": acc,
+                     "accuracy_diff_ci95": list(acc_ci)}
+    return out
+
+
+def verdict(rows: dict, paired_rows: dict, best_rule: str) -> dict:
+    """The claim: the learned policy's mean return is above every baseline's point estimate (the hindsight-best
+    rule included), and its paired interval against the best rule chosen on the agent's data is above 0."""
+    if "learned" not in rows:
+        return {}
+    learned = rows["learned"]["mean_return"]
+    hindsight = max((n for n in rows if n != "learned"), key=lambda n: rows[n]["mean_return"])
+    lo, hi = paired_rows[best_rule]["return_diff_ci95"]
+    above_all = all(learned > r["mean_return"] for n, r in rows.items() if n != "learned")
+    return {"learned_mean_return": learned, "best_rule": best_rule,
+            "best_rule_mean_return": rows[best_rule]["mean_return"], "hindsight_best": hindsight,
+            "hindsight_best_mean_return": rows[hindsight]["mean_return"],
+            "return_diff_vs_best_rule_ci95": [lo, hi], "above_every_baseline": above_all,
+            "paired_interval_above_0": lo > 0, "holds": bool(above_all and lo > 0)}
+
+
+def movement_headroom(rows: dict) -> dict[str, dict]:
+    """What choosing the movement could add, per shake count n of the fixed rules: ``best_movement``, the
+    accuracy of the best single movement, and ``material_oracle``, that of shaking every material at its own
+    best movement (the mean over materials of each one's best per-material accuracy). The oracle knows the
+    answer, so its gap over the best movement is what picking one movement per fill could gain in accuracy with
+    n shakes (a policy that mixes movements may combine more); it is measured on the rows given, not used to
+    choose anything."""
+    by_n: dict[str, list[dict]] = {}
+    for name, row in rows.items():
+        if row["kind"] == "fixed":
+            by_n.setdefault(name.split("@")[0].removeprefix("fixed-"), []).append(row["per_material_accuracy"])
+    out = {}
+    for n, tables in sorted(by_n.items(), key=lambda kv: int(kv[0])):
+        materials = list(tables[0])
+        best = max(float(np.mean(list(t.values()))) for t in tables)
+        oracle = float(np.mean([max(t[m] for t in tables) for m in materials]))
+        out[n] = {"best_movement": best, "material_oracle": oracle, "gap": oracle - best}
+    return out
+
+
+def fill_oracle(runs: dict[str, list[Episode]], best_rule: dict) -> dict:
+    """What knowing the fill is worth to the rules: ``best_rule``'s mean return on ``runs``' episodes against the
+    ``fill_oracle``'s, which plays every material's episodes with the rule of highest return on that material on
+    the agent's data (``best_rule["by_material"]``, chosen by :func:`choose_rules`). It knows the answer, so its
+    gap over the best rule is about what shaking each fill its own way can add, for a policy that knew the fill
+    after its first shake; the returns of the rule per fill heard (``fill-rules``, which takes the fill from its
+    first shake) and of the learned policy are shown beside them."""
+    oracle = [e for m, rule in best_rule["by_material"].items() for e in runs[rule] if e.material == m]
+    out = {"best_rule": _mean_return(runs[best_rule["name"]]), "fill_oracle": _mean_return(oracle)}
+    out["gap"] = out["fill_oracle"] - out["best_rule"]
+    for name in (FillRulePolicy.name, "learned"):
+        if name in runs:
+            out[name] = _mean_return(runs[name])
+    return out
+
+
+def analyse(rows: dict, runs: dict[str, list[Episode]], plan, best_rule: dict, *, learned: str | None = None,
+            **context) -> tuple[dict, dict[str, list[Episode]]]:
+    """The result of one benchmark: every rule's row, the movement headroom and the fill oracle, and for the model
+    ``learned`` (named "learned" in it) its row, its paired differences against every rule and the verdict;
+    ``context`` is kept in it as given. Returns (result, the episodes of its policies by name)."""
+    kept = {n: r for n, r in rows.items() if r["kind"] != "learned" or n == learned}
+    kept_runs = {n: runs[n] for n in kept}
+    if learned is not None:
+        kept["learned"], kept_runs["learned"] = kept.pop(learned), kept_runs.pop(learned)
+    result = {"policies": kept, "schedule": [list(p) for p in plan], **context, "best_rule": best_rule,
+              "movement_headroom": movement_headroom(kept)}
+    if learned is not None:
+        result["paired"] = paired(kept_runs)
+        result["verdict"] = verdict(kept, result["paired"], best_rule["name"])
+    result["fill_oracle"] = fill_oracle(kept_runs, best_rule)
+    return result, kept_runs
