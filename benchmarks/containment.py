@@ -15,6 +15,7 @@ import time
 import numpy as np
 
 from nico_shake_env import CAPSULES, ShakeCommand
+from nico_shake_env.cli import add_json_option, write_json
 from nico_shake_env.commands import DEFAULT_ANGLES_DEG, DEFAULT_FREQUENCIES_HZ
 from nico_shake_env.physics.scene import build_scene
 from nico_shake_env.physics.shaker import Shaker, interior_distance
@@ -27,6 +28,7 @@ COMMANDS = tuple(ShakeCommand(a, f, 2) for a in DEFAULT_ANGLES_DEG for f in DEFA
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=1)
+    add_json_option(parser)
     args = parser.parse_args(argv)
     escapes, runs, wall, simulated, speeds = [], 0, 0.0, 0.0, []
     for seed in range(args.seeds):
@@ -51,7 +53,9 @@ def main(argv: list[str] | None = None) -> dict:
                     break
     print(f"{len(escapes)} escapes in {runs} runs; grain speed p99.9 {max(speeds):.2f} m/s; "
           f"physics {simulated / wall:.1f}x real time")
-    return {"escapes": len(escapes), "runs": runs}
+    result = {"escapes": len(escapes), "runs": runs}
+    write_json(result, args.json)
+    return result
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 import nico_shake_env  # noqa: E402, F401
+from nico_shake_env.cli import add_json_option, write_json
 from nico_shake_env.record import record  # noqa: E402
 
 CAPSULES = ["coins-2", "rice-2", "sand-2"]
@@ -58,6 +59,7 @@ def steps_per_second(env: gym.Env, steps: int) -> tuple[float, dict]:
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=300)
+    add_json_option(parser)
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     results = {}
@@ -65,13 +67,15 @@ def main(argv: list[str] | None = None) -> dict:
         dataset = record(Path(tmp) / "grid", protocol="grid", capsules=CAPSULES, shakes=18, handovers=1,
                          progress=False)
         for backend, steps in (("sim", max(20, args.steps // 15)), ("replay", args.steps * 5)):
-            env = gym.make("nico_shake_env:NicoShake-v1", backend=backend, dataset=dataset, capsules=CAPSULES)
+            env = gym.make("nico_shake_env:NicoShake-v1", backend=backend, capsules=CAPSULES,
+                           dataset=dataset if backend == "replay" else None)
             rate, split = steps_per_second(env, steps)
             env.close()
             results[backend] = rate
             goal = 5 if backend == "sim" else 500
             print(f"{backend:6s} {rate:8.1f} steps/s (goal >= {goal}); time: "
                   + ", ".join(f"{k} {100 * v:.0f} %" for k, v in split.items()))
+    write_json(results, args.json)
     return results
 
 

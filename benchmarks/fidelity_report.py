@@ -21,6 +21,7 @@ import soundfile as sf
 
 from nico_shake_env import CAPSULES, MATERIALS, ShakeCommand
 from nico_shake_env.backends import SimBackend
+from nico_shake_env.cli import add_json_option, write_json
 
 BANDS_HZ = ((0, 250), (250, 1000), (1000, 2000), (2000, 4000), (4000, 8000))
 COMPARED = slice(2, 5)  # the bands from 1 to 8 kHz
@@ -49,6 +50,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--real", type=Path, default=DEFAULT_REAL)
     parser.add_argument("--seed", type=int, default=0)
+    add_json_option(parser)
     args = parser.parse_args(argv)
     real, _ = sf.read(args.real, dtype="float32")
     real_bands = band_shares_db(real if real.ndim == 1 else real.mean(axis=1))[COMPARED]
@@ -81,8 +83,10 @@ def main(argv: list[str] | None = None) -> dict:
     print(f"largest band deviation: {worst.max():.1f} dB ({MATERIALS[int(worst.argmax())]}; goal <= 6 for every "
           f"material, {int((worst <= 6).sum())} of 10 meet it); median of the ten {median:.1f} dB (goal <= 3); "
           f"crest factor least {crest.min():.1f} ({MATERIALS[int(crest.argmin())]}; goal >= 8)")
-    return {"materials": rows, "median_max_dev_db": median, "max_dev_db": float(worst.max()),
-            "min_crest": float(crest.min())}
+    result = {"materials": rows, "median_max_dev_db": median, "max_dev_db": float(worst.max()),
+              "min_crest": float(crest.min())}
+    write_json(result, args.json)
+    return result
 
 
 if __name__ == "__main__":

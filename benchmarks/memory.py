@@ -14,6 +14,7 @@ import gymnasium as gym
 import numpy as np
 
 import nico_shake_env  # noqa: F401
+from nico_shake_env.cli import add_json_option, write_json
 
 
 def rss_mib() -> float:
@@ -28,6 +29,7 @@ def main(argv: list[str] | None = None) -> list[float]:
     parser.add_argument("--backend", default="sim", choices=("sim", "replay"))
     parser.add_argument("--dataset", type=Path, default=None)
     parser.add_argument("--steps", type=int, default=2000)
+    add_json_option(parser)
     args = parser.parse_args(argv)
     env = gym.make("nico_shake_env:NicoShake-v1", backend=args.backend,
                    dataset=str(args.dataset) if args.dataset else None)
@@ -45,6 +47,7 @@ def main(argv: list[str] | None = None) -> list[float]:
     env.close()
     print(f"peak {max(readings):.0f} MiB (goal < 1536); growth over the last half "
           f"{readings[-1] - readings[len(readings) // 2]:+.0f} MiB")
+    write_json(readings, args.json)
     return readings
 
 

@@ -12,13 +12,13 @@ the grains on the wall (mW), which grains that cannot roll (``MaterialModel.slid
 from __future__ import annotations
 
 import argparse
-import json
 
 import numpy as np
 
 from nico_shake_env import CAPSULES, ShakeCommand
 from nico_shake_env.audio.friction import friction_power
 from nico_shake_env.capsules import MATERIALS
+from nico_shake_env.cli import add_json_option, write_json
 from nico_shake_env.commands import DEFAULT_ANGLES_DEG, DEFAULT_FREQUENCIES_HZ
 from nico_shake_env.physics.impacts import extract_impacts
 from nico_shake_env.physics.scene import build_scene
@@ -72,7 +72,7 @@ def measure(seed: int = 0) -> dict:
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--json", default=None, help="also write the figures here")
+    add_json_option(parser)
     args = parser.parse_args(argv)
     res = measure(args.seed)
     names = [c.movement for c in MOVEMENTS]
@@ -85,9 +85,7 @@ def main(argv: list[str] | None = None) -> dict:
         print(f"\n{label}")
         for m, row in res["materials"].items():
             print(f"{m:16s}" + " ".join(f"{row[n][key]:12.2f}" for n in names))
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(res, f, indent=2)
+    write_json(res, args.json)
     return res
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from nico_shake_env import ShakeCommand
 from nico_shake_env.backends import ReplayBackend
+from nico_shake_env.cli import add_json_option, write_json
 from nico_shake_env.record import record
 
 
@@ -34,6 +35,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--dataset", type=Path)
     parser.add_argument("--record-paper", action="store_true", help="also time the full paper protocol")
+    add_json_option(parser)
     args = parser.parse_args(argv)
     results = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -46,6 +48,7 @@ def main(argv: list[str] | None = None) -> dict:
             record(Path(tmp) / "paper", protocol="paper", workers=2, progress=False)
             results["paper_record_s"] = elapsed = time.perf_counter() - start
             print(f"paper protocol, 1080 clips, 2 workers: {elapsed:.0f} s (goal <= 45 s)")
+    write_json(results, args.json)
     return results
 
 

@@ -25,6 +25,7 @@ import numpy as np  # noqa: E402
 
 from nico_shake_env import CAPSULES, MATERIALS, ShakeCommand  # noqa: E402
 from nico_shake_env.backends import SimBackend  # noqa: E402
+from nico_shake_env.cli import add_json_option, write_json
 from nico_shake_env.commands import DEFAULT_ANGLES_DEG, DEFAULT_FREQUENCIES_HZ  # noqa: E402
 
 GOAL = 20.0
@@ -159,12 +160,14 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--physics-stages", action="store_true")
     parser.add_argument("--headroom", action="store_true")
+    add_json_option(parser)
     args = parser.parse_args(argv)
     out = speed(args.repeats, args.seed)
     if args.physics_stages:
         out["physics_us_per_step"] = physics_stages(args.seed)
     if args.headroom:
         out["clipped_share"] = headroom(args.seed)
+    write_json(out, args.json)
     return out
 
 

@@ -16,6 +16,7 @@ import numpy as np
 import torch
 
 from classifiers import FeatureSettings, PaperMaterialNet, SensingCore, StreamingNet, mfcc
+from nico_shake_env.cli import add_json_option, write_json
 
 
 def _time(fn, repeats: int) -> np.ndarray:
@@ -32,6 +33,7 @@ def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--checkpoint", default=None)
     ap.add_argument("--repeats", type=int, default=300)
+    add_json_option(ap)
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
     if args.checkpoint:
@@ -63,6 +65,7 @@ def main(argv=None) -> dict:
           f"p90 {res['update_ms_p90']:.2f} ms (budget 3 ms)")
     print(f"  of which MFCC: {res['features_ms_median']:.2f} ms; sizes {res['config']}")
     print(f"paper GRU 491 -> 99 over the same {x.shape[1]} frames: {res['paper_gru_ms_median']:.2f} ms")
+    write_json(res, args.json)
     return res
 
 

@@ -8,12 +8,14 @@ exception's, which names the file, the row and the field where there are ones.
 
 from __future__ import annotations
 
+import argparse
 import functools
+import json
 import sys
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["INPUT_ERRORS", "refuses_bad_input"]
+__all__ = ["INPUT_ERRORS", "add_json_option", "refuses_bad_input", "write_json"]
 
 INPUT_ERRORS = (ValueError, OSError)
 
@@ -33,3 +35,16 @@ def refuses_bad_input(main: Callable) -> Callable:
             raise SystemExit(2) from None
 
     return run
+
+
+def add_json_option(parser: argparse.ArgumentParser) -> None:
+    """``--json FILE``: a benchmark's figures also written as JSON (the files ``results/`` keeps)."""
+    parser.add_argument("--json", type=Path, default=None, metavar="FILE",
+                        help="also write the figures to FILE as JSON (e.g. results/machinery/NAME.json)")
+
+
+def write_json(result, path: Path | None) -> None:
+    """Write ``result`` (plain data; numpy scalars become floats) to ``path``, if one is given."""
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(result, indent=2, sort_keys=True, default=float) + "\n")

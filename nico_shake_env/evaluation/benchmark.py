@@ -27,6 +27,7 @@ from pathlib import Path
 
 import torch
 
+from .. import DEFAULT_ENV_ID
 from ..jobs.cli import parse_pairs
 from ..jobs.data import AGENT, BENCHMARK, DATA_ROOT, ensure_dataset
 from .analyses import analyse, choose_rules
@@ -45,7 +46,7 @@ def agent_env_kwargs(model: Path | None) -> dict:
     config = json.loads(config.read_text())
     kwargs = config.get("env_kwargs", {})
     kept = {k: v for k, v in kwargs.items() if k not in ("backend", "dataset", "noise_gain", "noise_dir", "capsules")}
-    return {"env_id": f"nico_shake_env:{config.get('env_id', 'NicoShake-v0')}", **kept}
+    return {"env_id": f"nico_shake_env:{config.get('env_id', DEFAULT_ENV_ID)}", **kept}
 
 
 def main(argv: list[str] | None = None) -> dict:

@@ -9,7 +9,7 @@ import gymnasium as gym
 
 from policies import Episode, LearnedPolicy, rollout, rollout_one_movement, schedule
 
-from .. import ShakeCommand
+from .. import DEFAULT_ENV_ID, ShakeCommand
 from ..backends import ReplayBackend
 from .baselines import one_movement, rules
 from .report import summarise
@@ -19,8 +19,9 @@ __all__ = ["episode_plan", "learned_policies", "learned_rows", "measure", "play"
 
 def replay_env(data: Path, **kwargs):
     """A replay env of the dataset ``data``: ``kwargs`` are the env's arguments, ``env_id`` among them (default
-    ``nico_shake_env:NicoShake-v0``)."""
-    env = gym.make(kwargs.pop("env_id", "nico_shake_env:NicoShake-v0"), backend="replay", dataset=str(data), **kwargs)
+    :data:`nico_shake_env.DEFAULT_ENV_ID`)."""
+    env = gym.make(kwargs.pop("env_id", f"nico_shake_env:{DEFAULT_ENV_ID}"), backend="replay", dataset=str(data),
+                   **kwargs)
     if not isinstance(env.unwrapped.backend, ReplayBackend):
         raise ValueError(f"the benchmark replays a dataset; this env's backend is {env.unwrapped.backend.name!r}")
     return env

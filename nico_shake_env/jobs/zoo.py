@@ -11,10 +11,12 @@ import yaml
 
 from policies.learned import algo_class
 
+from .. import DEFAULT_ENV_ID
+
 __all__ = ["CLASSES", "ENV_ID", "WRAPPER_PACKAGES", "ZOO_KEYS", "algo_kwargs", "conf_file", "env_wrapper",
            "normalize_kwargs", "parse_expression", "read_hyperparams"]
 
-ENV_ID = "NicoShake-v1"  # the env the main job trains
+ENV_ID = DEFAULT_ENV_ID  # the env the main job trains
 # rl-zoo3's keys, not the algorithm's
 ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "env_kwargs", "normalize", "env_wrapper")
 CLASSES = ("ReLU", "Tanh", "ELU", "LeakyReLU", "SiLU", "GELU")  # of torch.nn, spelled nn.X, th.nn.X or torch.nn.X
