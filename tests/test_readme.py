@@ -108,7 +108,7 @@ def test_two_commands_where_tools_find_them(start, command):
     assert len(following) < 2 or not following[1].startswith("    "), f"{start!r}'s command is more than one line"
 
 
-@pytest.mark.parametrize("page", [p for p in PAGES if p.name != "changelog-notes-from-code.md"],
+@pytest.mark.parametrize("page", PAGES,
                          ids=lambda p: str(p.relative_to(TOP)))
 def test_hand_over_is_the_word(page):
     """One word for one thing: the robot's event is a hand-over (the code's ``handover``), never a grasp."""
