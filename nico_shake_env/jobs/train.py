@@ -18,6 +18,8 @@ import time
 from contextlib import nullcontext
 from pathlib import Path
 
+import gymnasium as gym
+
 from policies.learned import ALGOS, algo_class
 
 from ..evaluation.plots import learning_curve
@@ -132,7 +134,7 @@ def train(
 def main(argv: list[str] | None = None) -> Path:
     parser = argparse.ArgumentParser(prog="train_agent.py", description=__doc__.splitlines()[0])
     parser.add_argument("--algo", default="ppo", choices=ALGOS)
-    parser.add_argument("--env", default=ENV_ID, choices=("NicoShake-v0", "NicoShake-v1"))
+    parser.add_argument("--env", default=ENV_ID, choices=sorted(i for i in gym.registry if i.startswith("NicoShake")))
     parser.add_argument("--timesteps", type=int, default=None, help="default: n_timesteps of the hyperparams")
     parser.add_argument("--n-envs", type=int, default=None)
     parser.add_argument("--seed", type=int, default=0)
