@@ -128,6 +128,8 @@ def record(
         raise ValueError("the robot records with one local worker (there is one arm)")
     options = dict(backend_options or {})
     capsule_ids = [get_capsule(c).id for c in (capsules or [c.id for c in CAPSULES])]
+    if twice := sorted({c for c in capsule_ids if capsule_ids.count(c) > 1}):
+        raise ValueError(f"capsules names {twice} more than once; name each capsule once")
     episodes = plan_episodes(protocol, capsule_ids, shakes=shakes, handovers=handovers)
     clip_s = PAPER_CLIP_S if protocol == "paper" else None
     _BACKEND = settings = make_backend(backend, **options)  # this process's backend; workers make their own

@@ -96,13 +96,14 @@ def test_an_out_that_is_a_file_is_refused_on_one_line(tmp_path, refused):
 
 
 @pytest.mark.parametrize(("option", "value"), [("--shakes", "0"), ("--handovers", "-1"), ("--seed", "-2"),
-                                               ("--workers", "0"), ("--capsules", "gold-1")])
+                                               ("--workers", "0"), ("--capsules", "gold-1"),
+                                               ("--capsules", "rice-1,rice-1")])
 def test_the_recorders_options_are_checked_before_anything_is_written(tmp_path, refused, option, value):
     from nico_shake_env.record import main
 
-    name = option.lstrip("-").rstrip("s") if option == "--capsules" else option.lstrip("-")
+    expected = {"gold-1": "unknown capsule 'gold-1'", "rice-1,rice-1": r"capsules names \['rice-1'\] more than once"}
     refused(main, ["--out", str(tmp_path / "ds"), option, value, "--no-progress"],
-            rf"error: .*{'unknown capsule' if option == '--capsules' else name}.*{value}")
+            rf"error: .*{expected.get(value, option.lstrip('-') + '.*' + value)}")
     assert not (tmp_path / "ds").exists()
 
 

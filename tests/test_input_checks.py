@@ -255,3 +255,20 @@ def test_a_saved_checkpoint_carries_its_weights_hash(shipped, tmp_path):
     core = SensingCore.load_default()
     payload = load_checkpoint(core.save(tmp_path / "again.pt"))
     assert payload["weights_sha256"] == shipped["weights_sha256"]
+
+
+def test_a_backend_argument_it_does_not_take_is_named():
+    import gymnasium as gym
+
+    with pytest.raises(ValueError, match=r"backend 'sim' takes no argument \['bogus'\]; it takes \["):
+        gym.make("NicoShake-v1", backend_kwargs={"bogus": 1})
+
+
+@pytest.mark.parametrize(("option", "value"), [("--timesteps", "-5"), ("--n-envs", "0"), ("--seed", "-1")])
+def test_training_options_are_checked_before_anything_is_recorded(tmp_path, refused, option, value):
+    from nico_shake_env.cli import refuses_bad_input
+    from nico_shake_env.jobs.train import main
+
+    argv = ["--out", str(tmp_path / "agent"), "--dataset", str(tmp_path / "none"), option, value]
+    name = option.lstrip("-").replace("-", "_")
+    refused(refuses_bad_input(main), argv, rf"{name} must be an integer >= \d, got {value}")

@@ -6,6 +6,8 @@ The simulator and the robot are imported when asked for: the simulator brings Mu
 
 from __future__ import annotations
 
+import inspect
+
 from .base import Backend
 from .replay import ReplayBackend
 
@@ -22,18 +24,19 @@ def make_backend(name: str, **kwargs) -> Backend:
     dry run).
     """
     if name == "sim":
-        from .sim import SimBackend
-
-        return SimBackend(**kwargs)
-    if name == "replay":
+        from .sim import SimBackend as cls
+    elif name == "replay":
         if kwargs.get("dataset_dir") is None:
             raise ValueError("backend 'replay' needs a dataset folder (the env's dataset=DIR)")
-        return ReplayBackend(**kwargs)
-    if name == "nico":
-        from .nico import NicoBackend
-
-        return NicoBackend(**kwargs)
-    raise ValueError(f"unknown backend {name!r}; valid: {', '.join(BACKENDS)}")
+        cls = ReplayBackend
+    elif name == "nico":
+        from .nico import NicoBackend as cls
+    else:
+        raise ValueError(f"unknown backend {name!r}; valid: {', '.join(BACKENDS)}")
+    accepted = set(inspect.signature(cls).parameters)
+    if unknown := sorted(set(kwargs) - accepted):
+        raise ValueError(f"backend {name!r} takes no argument {unknown}; it takes {sorted(accepted)}")
+    return cls(**kwargs)
 
 
 def __getattr__(name: str):

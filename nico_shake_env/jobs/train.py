@@ -63,6 +63,10 @@ def train(
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
+    for name, value, least in (("timesteps", timesteps, 1), ("n_envs", n_envs, 1), ("seed", seed, 0),
+                               ("eval_freq", eval_freq, 1), ("eval_episodes", eval_episodes, 1)):
+        if value is not None and not (isinstance(value, int) and not isinstance(value, bool) and value >= least):
+            raise ValueError(f"{name} must be an integer >= {least}, got {value!r}")
     torch.set_num_threads(1)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
