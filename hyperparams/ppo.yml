@@ -2,7 +2,7 @@
 # --gym-packages nico_shake_env --conf-file hyperparams/ppo.yml), run from the repository's top; train_agent.py
 # reads the same file. The replay dataset (data/agent-train, relative to where you run) is the data plan's:
 # `python -m nico_shake_env.jobs.data` records it (train_agent.py does on first use); without it, drop env_kwargs to
-# train on the simulator itself (about 10 steps/s instead of thousands).
+# train on the simulator itself (25 env steps/s against 7000 on replay: docs/machinery.md).
 NicoShake-v1: &nicoshake
   n_envs: 4
   n_timesteps: !!float 1e5  # about 3.5 minutes on one core of the 2-core machine, its clips' embeddings computed beforehand
