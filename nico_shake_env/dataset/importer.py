@@ -24,9 +24,9 @@ inf and no sample beyond full scale (|x| > 1; only the small overshoot that resa
 
 Running the import again resumes it. Each clip records the sha256 of its source; a source whose audio or labels
 differ from what its clips hold, or that is gone from SRC, is changed: the import refuses, naming them, unless
-``--on-change reimport`` replaces their clips (a gone source's are removed; the label list in ``dataset.json``
-keeps its materials, it only grows). Other ``--clip-s``, ``--hop-s``,
-``--channels`` or ``--target`` (or another SRC folder) make another dataset: give a new ``--out``.
+``--on-change reimport`` replaces their clips (a gone source's are removed, and ``dataset.json``'s label list
+becomes the one a fresh import of SRC would write). Other ``--clip-s``, ``--hop-s``, ``--channels`` or
+``--target`` (or another SRC folder) make another dataset: give a new ``--out``.
 """
 
 from __future__ import annotations
