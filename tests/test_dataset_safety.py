@@ -3,6 +3,7 @@
 import csv
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -14,6 +15,7 @@ import numpy as np
 import pytest
 import soundfile as sf
 
+from classifiers import SensingCore
 from nico_shake_env.dataset import MANIFEST_COLUMNS, DatasetError, DatasetWriter, Verified, open_dataset
 from nico_shake_env.dataset.embeddings_file import cache_files, read_embeddings, sidecar_of, write_embeddings
 from nico_shake_env.record import record
@@ -392,3 +394,102 @@ def _episode(env) -> list:
         seen.append(obs.tolist())
     env.close()
     return seen
+
+
+# ---- more of the same kinds -------------------------------------------------------------------------------------
+@pytest.mark.parametrize("link", ["audio", "manifest.csv", "dataset.json"])
+def test_a_dataset_folder_whose_parts_are_links_is_refused_before_writing(small, tmp_path, link):
+    root = _copy(small, tmp_path)
+    outside = tmp_path / f"outside-{link}"
+    shutil.move(root / link, outside)
+    (root / link).symlink_to(outside)
+    before = {**_listing(root), **_listing(tmp_path / "outside-audio")} if link == "audio" else _listing(root)
+    with pytest.raises(DatasetError, match=rf"\['{re.escape(link)}'\] are links, which would write outside"):
+        _rerecord(root)
+    assert before == ({**_listing(root), **_listing(outside)} if link == "audio" else _listing(root))
+
+
+@pytest.mark.parametrize(("edit", "message"), [
+    (lambda rows, header: (rows[:1] + [dict(rows[1], weight_g="4_5")] + rows[2:], header), r"row 3: field 'weight_g'"),
+    (lambda rows, header: (rows[:2] + [dict(rows[2], clip_id="twin")] + rows[3:] + [dict(rows[2])], header),
+     r"row 18: field 'file' .* is row 4's file too"),
+])
+def test_manifest_values_python_would_read_wrongly_are_refused(small, tmp_path, edit, message):
+    root = _copy(small, tmp_path)
+    rows, header = edit(_rows(root), MANIFEST_COLUMNS)
+    _write_rows(root, rows, fieldnames=header)
+    with pytest.raises(DatasetError, match=message):
+        open_dataset(root)
+
+
+def test_a_manifest_with_a_column_twice_or_a_row_too_long_is_refused(small, tmp_path):
+    root = _copy(small, tmp_path)
+    text = (root / "manifest.csv").read_text().splitlines()
+    (root / "manifest.csv").write_text("\n".join([text[0] + ",weight_g"] + [line + ",99" for line in text[1:]]) + "\n")
+    with pytest.raises(DatasetError, match=r"columns \['weight_g'\] appear more than once"):
+        open_dataset(root)
+    (root / "manifest.csv").write_text("\n".join(text[:3] + [text[3] + ",EXTRA"] + text[4:]) + "\n")
+    with pytest.raises(DatasetError, match=r"row 4: more fields than the header's"):
+        open_dataset(root)
+
+
+def test_a_null_backend_settings_is_named(small, tmp_path):
+    root = _copy(small, tmp_path)
+    info = json.loads((root / "dataset.json").read_text())
+    (root / "dataset.json").write_text(json.dumps({**info, "backend_settings": None}))
+    with pytest.raises(DatasetError, match="field 'backend_settings' must be an object, got None"):
+        open_dataset(root)
+
+
+@pytest.mark.parametrize(("damage", "message"), [
+    (lambda ids, v: (ids, v.astype(np.float64) * 1e300), "do not make one float16 or float32 vector per clip"),
+    (lambda ids, v: (ids, np.zeros((len(ids), 3), np.float32)), "embeddings of size 3, its sidecar says 3 and the "
+                                                                 "core makes 64"),
+])
+def test_embeddings_a_core_cannot_use_are_refused(embedded, tmp_path, damage, message):
+    from nico_shake_env.envs import embeddings
+
+    root = _copy(embedded, tmp_path)
+    ids, vectors = damage(*_read(root))
+    _rewrite_cache(_cache(root), ids, vectors, keep_sidecar=False)
+    core = SensingCore.load_default()
+    with pytest.raises(DatasetError, match=message):
+        embeddings.store(embeddings.weights_key(core), open_dataset(root), settings=embeddings.core_settings(core))
+
+
+def test_a_sidecar_that_is_not_an_object_or_a_cache_that_is_a_folder_is_named(embedded, tmp_path):
+    root = _copy(embedded, tmp_path)
+    sidecar_of(_cache(root)).write_text("[]")
+    with pytest.raises(DatasetError, match=r"\.json: not a sidecar of shake embeddings \(a JSON list\)"):
+        open_dataset(root).verify()
+    root = _copy(embedded, tmp_path / "again")
+    cache = _cache(root)
+    cache.unlink()
+    cache.mkdir()
+    with pytest.raises(DatasetError, match=r"\.npz: cannot read the embeddings file"):
+        open_dataset(root).verify()
+
+
+def test_a_core_with_the_same_weights_and_other_settings_neither_reads_nor_overwrites_the_cache(embedded, tmp_path,
+                                                                                                   monkeypatch):
+    from dataclasses import replace
+
+    import torch
+
+    from nico_shake_env.envs import embeddings
+
+    for name in ("_STORES", "_ON_DISK", "_SETTINGS"):  # as a new process starts
+        monkeypatch.setattr(embeddings, name, {})
+    root = _copy(embedded, tmp_path)
+    dataset, core = open_dataset(root), SensingCore.load_default()
+    weights, settings = embeddings.weights_key(core), embeddings.core_settings(core)
+    other = {**settings, "features": replace(core.features, top_db=core.features.top_db + 10).to_dict()}
+    with pytest.raises(DatasetError, match="field 'core' is"):
+        embeddings.store(weights, dataset, settings=other)
+    before = _cache(root).read_bytes()
+    embeddings._STORES[weights] = {embeddings.clip_key(dataset, r.clip_id): torch.zeros(64) for r in dataset.rows}
+    with pytest.warns(UserWarning, match="holds those of a core with other settings"):
+        embeddings.save(weights, dataset, settings=other)
+    assert _cache(root).read_bytes() == before
+    with pytest.raises(ValueError, match="two sensing cores with the weights .* but other settings in one process"):
+        embeddings.store(weights, settings=settings)

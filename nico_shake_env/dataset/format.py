@@ -88,12 +88,12 @@ _INFO_TYPES = {  # dataset.json field: (the types it may have, what it must be, 
 
 def check_info(info: dict, *, where: str) -> dict:
     """Refuse a ``dataset.json`` this code cannot read or whose fields have the wrong types; returns ``info``."""
-    if info.get("format_version") not in READABLE_VERSIONS:
+    if isinstance(info.get("format_version"), bool) or info.get("format_version") not in READABLE_VERSIONS:
         raise DatasetError(f"{where}: format_version {info.get('format_version')!r}, this code reads "
                            f"{list(READABLE_VERSIONS)}")
     for name, (kind, what) in _INFO_TYPES.items():
         value = info.get(name)
-        if value is None:
+        if value is None and name != "backend_settings" or name not in info:
             continue
         good = isinstance(value, kind) and not isinstance(value, bool)
         if name == "materials":
@@ -139,7 +139,7 @@ def recorded_sim_version(info: dict) -> str | None:
     audio."""
     if info.get("backend") != "sim":
         return None
-    version = info.get("backend_settings", {}).get("sim_version")
+    version = (info.get("backend_settings") or {}).get("sim_version")
     return None if version is None else str(version)
 
 
@@ -191,6 +191,8 @@ class ClipRow:
         for f in fields(cls):
             text = (record.get(f.name) or "").strip()
             try:
+                if f.type in ("float", "int") and "_" in text:  # Python's int() and float() read 4_5 as 45
+                    raise ValueError(text)
                 if f.type == "float":
                     values[f.name] = float(text) if text else math.nan
                 elif f.type == "int":

@@ -84,8 +84,15 @@ class Dataset:
         columns = MANIFEST_COLUMNS if version == 2 else V1_COLUMNS
         if missing := [c for c in columns if c not in (reader.fieldnames or ())]:
             raise DatasetError(f"{manifest}: missing columns {missing}")
+        if twice := sorted({c for c in reader.fieldnames if reader.fieldnames.count(c) > 1}):
+            raise DatasetError(f"{manifest}: columns {twice} appear more than once in the header")
+        self._files: dict[Path, int] = {}
         try:
-            for line, record in enumerate(reader, start=2):
+            for record in reader:
+                line = reader.line_num  # the line the row ends on: a blank line before it counts
+                if None in record:
+                    raise DatasetError(f"{manifest}, row {line}: more fields than the header's "
+                                       f"{len(reader.fieldnames)}")
                 self._add(ClipRow.from_csv(record, where=f"{manifest}, row {line}"), line, backend)
         except csv.Error as e:
             raise DatasetError(f"{manifest}, row {reader.line_num}: not CSV ({e})") from None
@@ -103,8 +110,12 @@ class Dataset:
         if self.sample_rate is not None and row.sample_rate != self.sample_rate:
             raise DatasetError(f"{where}: sample_rate {row.sample_rate} but the dataset's is {self.sample_rate}")
         path = inside(self._resolved, row.file, where=where)
+        if path in self._files:
+            raise DatasetError(f"{where}: field 'file' {row.file!r} is row {self._files[path]}'s file too; every clip "
+                               "has its own")
         if self.has_audio and not path.is_file():
             raise DatasetError(f"{where}: file {row.file!r} is missing")
+        self._files[path] = line
         self._line[row.clip_id] = line
         self.rows.append(row)
 

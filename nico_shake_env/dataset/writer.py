@@ -97,6 +97,9 @@ class DatasetWriter:
         """Check the folder: (the manifest's rows to keep, whether its last row was torn, files to remove)."""
         if self.root.exists() and not self.root.is_dir():
             raise DatasetError(f"{self.root}: is a file, not a folder; give --out a new or empty folder")
+        if links := [p.name for p in (self.root / n for n in _SKELETON) if p.is_symlink()]:
+            raise DatasetError(f"{self.root}: {links} are links, which would write outside the folder; nothing was "
+                               "written: give a new or empty folder")
         audio = self.root / "audio"
         clips = sorted(audio.iterdir()) if audio.is_dir() else []
         if not self.root.exists() or (not clips and all(p.name in _SKELETON for p in self.root.iterdir())):

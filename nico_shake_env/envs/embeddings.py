@@ -12,6 +12,7 @@ several processes at once (the data plan's, right after recording them).
 
 from __future__ import annotations
 
+import json
 import warnings
 from pathlib import Path
 
@@ -22,12 +23,13 @@ from classifiers import SensingCore
 from classifiers.checkpoint import weights_sha256
 
 from ..dataset import Dataset, open_dataset
-from ..dataset.embeddings_file import cache_file, read_embeddings, write_embeddings
+from ..dataset.embeddings_file import cache_file, read_embeddings, sidecar, write_embeddings
 from ..parallel import ordered_map
 
-__all__ = ["clip_key", "fill", "missing", "save", "store", "weights_key"]
+__all__ = ["clip_key", "core_settings", "fill", "missing", "save", "store", "weights_key"]
 
 _STORES: dict[str, dict[str, torch.Tensor]] = {}  # weights sha256 -> clip key -> embedding (E,)
+_SETTINGS: dict[str, dict] = {}  # weights sha256 -> the core settings its embeddings in _STORES were made with
 _ON_DISK: dict[Path, int] = {}  # cache file -> how many embeddings it holds (read or written by this process)
 
 
@@ -37,46 +39,62 @@ def weights_key(core) -> str:
     return weights_sha256(core.model.state_dict())
 
 
+def core_settings(core) -> dict:
+    """What a core's embeddings depend on besides its weights, as plain JSON data: its feature settings and its
+    embedding size (kept in the cache's sidecar)."""
+    return json.loads(json.dumps({"features": core.features.to_dict(), "dim": int(core.model.config["embedding"])}))
+
+
 def clip_key(dataset: Dataset, clip_id: str) -> str:
     """How the replay backend names a clip: ``<manifest sha256[:16]>/<clip_id>``."""
     return f"{dataset.manifest_sha256[:16]}/{clip_id}"
 
 
-def store(weights: str, dataset: Dataset | None = None) -> dict:
+def store(weights: str, dataset: Dataset | None = None, *, settings: dict | None = None) -> dict:
     """The process's embeddings of ``weights`` by clip key (:func:`clip_key`), with a dataset's checked cache file
-    read into it the first time it is asked for."""
+    read into it the first time it is asked for. ``settings`` (:func:`core_settings`) are checked against the
+    sidecar's, and against those of the cores with these weights the process has heard with."""
+    if settings is not None and _SETTINGS.setdefault(weights, settings) != settings:
+        raise ValueError(f"two sensing cores with the weights {weights[:16]} but other settings in one process "
+                         f"({_SETTINGS[weights]} and {settings}): their shake embeddings would mix; use one of them")
     embeddings = _STORES.setdefault(weights, {})
     if dataset is not None:
         sha = dataset.manifest_sha256
         path = cache_file(dataset.root, weights, sha)
         if path not in _ON_DISK and path.is_file():
             ids, vectors = read_embeddings(path, manifest_sha256=sha, clips={r.clip_id for r in dataset.rows},
-                                           weights=weights)
+                                           weights=weights, core=settings)
             for clip_id, vector in zip(ids.tolist(), vectors, strict=True):
                 embeddings.setdefault(clip_key(dataset, clip_id), torch.from_numpy(vector))
             _ON_DISK[path] = len(ids)
     return embeddings
 
 
-def missing(weights: str, dataset: Dataset) -> list[int]:
+def missing(weights: str, dataset: Dataset, *, settings: dict | None = None) -> list[int]:
     """The rows of ``dataset`` whose embeddings under ``weights`` this process does not hold."""
-    known = store(weights, dataset)
+    known = store(weights, dataset, settings=settings)
     return [i for i, row in enumerate(dataset.rows) if clip_key(dataset, row.clip_id) not in known]
 
 
-def save(weights: str, dataset: Dataset) -> None:
+def save(weights: str, dataset: Dataset, *, settings: dict | None = None) -> None:
     """Write the process's embeddings of a dataset's clips to its cache file, if it holds more than the file.
 
-    A folder that cannot be written (a read-only dataset) only warns."""
+    A folder that cannot be written (a read-only dataset), or a cache there of a core with these weights but other
+    settings, only warns: nothing is overwritten."""
     prefix = dataset.manifest_sha256[:16] + "/"
     mine = {k[len(prefix):]: v for k, v in _STORES.get(weights, {}).items() if k.startswith(prefix)}
     path = cache_file(dataset.root, weights, dataset.manifest_sha256)
     if len(mine) <= _ON_DISK.get(path, 0):
         return
+    settings = settings or _SETTINGS.get(weights)
+    if path.is_file() and (theirs := sidecar(path).get("core")) is not None and theirs != settings:
+        warnings.warn(f"shake embeddings not kept in {path}: it holds those of a core with other settings "
+                      f"({theirs})", stacklevel=2)
+        return
     ids = sorted(mine)
     try:
         write_embeddings(path, ids, np.stack([mine[i].numpy() for i in ids]), weights=weights,
-                         manifest_sha256=dataset.manifest_sha256)
+                         manifest_sha256=dataset.manifest_sha256, core=settings)
     except OSError as exc:
         warnings.warn(f"shake embeddings not kept in {path}: {exc}", stacklevel=2)
         return
@@ -88,14 +106,15 @@ def fill(dataset_root: str | Path, *, workers: int = 2, sensing: str | Path | No
     not yet in its cache file, on ``workers`` processes, and keep them there; returns the cache file. The same as
     an env would compute one by one."""
     dataset = open_dataset(dataset_root)
-    weights = weights_key(_load(sensing))
-    known = store(weights, dataset)
-    todo = missing(weights, dataset)
+    core = _load(sensing)
+    weights, settings = weights_key(core), core_settings(core)
+    known = store(weights, dataset, settings=settings)
+    todo = missing(weights, dataset, settings=settings)
     chunks = [(str(dataset.root), part, sensing) for part in np.array_split(todo, max(workers, 1)) if len(part)]
     for part, vectors in zip((p for _, p, _ in chunks), ordered_map(_encode, chunks, workers=workers), strict=True):
         for i, vector in zip(part, vectors, strict=True):
             known[clip_key(dataset, dataset.rows[i].clip_id)] = torch.from_numpy(vector)
-    save(weights, dataset)
+    save(weights, dataset, settings=settings)
     return cache_file(dataset.root, weights, dataset.manifest_sha256)
 
 
