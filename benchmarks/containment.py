@@ -9,13 +9,12 @@ outside the interior, the 99.9th percentile grain speed relative to the capsule,
 
 from __future__ import annotations
 
-import argparse
 import time
 
 import numpy as np
 
 from nico_shake_env import CAPSULES, ShakeCommand
-from nico_shake_env.cli import add_json_option, write_json
+from nico_shake_env.cli import ArgumentParser, add_json_option, write_json
 from nico_shake_env.commands import DEFAULT_ANGLES_DEG, DEFAULT_FREQUENCIES_HZ
 from nico_shake_env.physics.scene import build_scene
 from nico_shake_env.physics.shaker import Shaker, interior_distance
@@ -26,7 +25,7 @@ COMMANDS = tuple(ShakeCommand(a, f, 2) for a in DEFAULT_ANGLES_DEG for f in DEFA
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=1)
     add_json_option(parser)
     args = parser.parse_args(argv)

@@ -7,7 +7,6 @@ Goals: at least 5 steps/s on the sim backend, at least 500 on the replay backend
 
 from __future__ import annotations
 
-import argparse
 import os
 import tempfile
 import time
@@ -20,7 +19,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 import nico_shake_env  # noqa: E402, F401
-from nico_shake_env.cli import add_json_option, write_json
+from nico_shake_env.cli import ArgumentParser, add_json_option, write_json
 from nico_shake_env.record import record  # noqa: E402
 
 CAPSULES = ["coins-2", "rice-2", "sand-2"]
@@ -57,7 +56,7 @@ def steps_per_second(env: gym.Env, steps: int) -> tuple[float, dict]:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=300)
     add_json_option(parser)
     args = parser.parse_args(argv)

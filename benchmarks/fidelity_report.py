@@ -12,7 +12,6 @@ the ten within 3 dB, crest factor at least 8 for every material.
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import librosa
@@ -21,7 +20,7 @@ import soundfile as sf
 
 from nico_shake_env import CAPSULES, MATERIALS, ShakeCommand
 from nico_shake_env.backends import SimBackend
-from nico_shake_env.cli import add_json_option, write_json
+from nico_shake_env.cli import ArgumentParser, add_json_option, write_json
 
 BANDS_HZ = ((0, 250), (250, 1000), (1000, 2000), (2000, 4000), (4000, 8000))
 COMPARED = slice(2, 5)  # the bands from 1 to 8 kHz
@@ -47,7 +46,7 @@ def as_real_clip(audio: np.ndarray, sample_rate: int) -> np.ndarray:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--real", type=Path, default=DEFAULT_REAL)
     parser.add_argument("--seed", type=int, default=0)
     add_json_option(parser)

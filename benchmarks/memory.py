@@ -7,14 +7,13 @@ Prints the resident set size (from /proc/self/status) every tenth of the run.
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
 import nico_shake_env  # noqa: F401
-from nico_shake_env.cli import add_json_option, write_json
+from nico_shake_env.cli import ArgumentParser, add_json_option, write_json
 
 
 def rss_mib() -> float:
@@ -25,7 +24,7 @@ def rss_mib() -> float:
 
 
 def main(argv: list[str] | None = None) -> list[float]:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--backend", default="sim", choices=("sim", "replay"))
     parser.add_argument("--dataset", type=Path, default=None)
     parser.add_argument("--steps", type=int, default=2000)

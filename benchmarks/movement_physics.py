@@ -11,14 +11,12 @@ the grains on the wall (mW), which grains that cannot roll (``MaterialModel.slid
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
 from nico_shake_env import CAPSULES, ShakeCommand
 from nico_shake_env.audio.friction import friction_power
 from nico_shake_env.capsules import MATERIALS
-from nico_shake_env.cli import add_json_option, write_json
+from nico_shake_env.cli import ArgumentParser, add_json_option, write_json
 from nico_shake_env.commands import DEFAULT_ANGLES_DEG, DEFAULT_FREQUENCIES_HZ
 from nico_shake_env.physics.impacts import extract_impacts
 from nico_shake_env.physics.scene import build_scene
@@ -70,7 +68,7 @@ def measure(seed: int = 0) -> dict:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=0)
     add_json_option(parser)
     args = parser.parse_args(argv)

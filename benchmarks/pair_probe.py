@@ -14,13 +14,13 @@ choose by.
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import librosa
 import numpy as np
 
 from nico_shake_env import ShakeCommand
+from nico_shake_env.cli import ArgumentParser
 from nico_shake_env.dataset import open_dataset
 from nico_shake_env.envs import embeddings
 
@@ -81,7 +81,7 @@ def probe(train: dict, tests: list[dict], feature: str) -> dict[str, list[float]
 
 
 def main(argv: list[str] | None = None) -> dict:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--train", type=Path, required=True, help="the dataset the probes are fitted on")
     ap.add_argument("--test", required=True, help="comma-separated datasets the probes are scored on")
     ap.add_argument("--pair", default="sand,sugar", help="two materials (default %(default)s)")

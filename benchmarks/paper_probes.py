@@ -14,7 +14,6 @@ random ``--folds``-fold cross-validation over the clips (the paper's random spli
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +21,7 @@ from pair_probe import balanced_accuracy, fit
 
 from classifiers.data import LoadedData, load_clips
 from classifiers.features import FeatureSettings, mfcc
+from nico_shake_env.cli import ArgumentParser
 
 RIDGE = 30.0  # the ridge penalty on standardised features
 
@@ -62,7 +62,7 @@ def weight_errors(x: np.ndarray, y: np.ndarray, k: int) -> tuple[np.ndarray, np.
 
 
 def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("data", nargs="+", type=Path, help="paper-protocol datasets")
     ap.add_argument("--pair", default="glass,gravel", help="two materials (default %(default)s)")
     ap.add_argument("--folds", type=int, default=10)

@@ -10,14 +10,13 @@ second without noise; the paper protocol (1080 clips) recorded with 2 workers in
 
 from __future__ import annotations
 
-import argparse
 import tempfile
 import time
 from pathlib import Path
 
 from nico_shake_env import ShakeCommand
 from nico_shake_env.backends import ReplayBackend
-from nico_shake_env.cli import add_json_option, write_json
+from nico_shake_env.cli import ArgumentParser, add_json_option, write_json
 from nico_shake_env.record import record
 
 
@@ -32,7 +31,7 @@ def shakes_per_second(dataset: Path, *, noise_gain: float, n: int = 20_000) -> f
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--dataset", type=Path)
     parser.add_argument("--record-paper", action="store_true", help="also time the full paper protocol")
     add_json_option(parser)

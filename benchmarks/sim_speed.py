@@ -14,7 +14,6 @@ movement of the grid (one hand-over per capsule), the goal being at most 1 %.
 
 from __future__ import annotations
 
-import argparse
 import os
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core, as the goal says
@@ -25,7 +24,7 @@ import numpy as np  # noqa: E402
 
 from nico_shake_env import CAPSULES, MATERIALS, ShakeCommand  # noqa: E402
 from nico_shake_env.backends import SimBackend  # noqa: E402
-from nico_shake_env.cli import add_json_option, write_json
+from nico_shake_env.cli import ArgumentParser, add_json_option, write_json
 from nico_shake_env.commands import DEFAULT_ANGLES_DEG, DEFAULT_FREQUENCIES_HZ  # noqa: E402
 
 GOAL = 20.0
@@ -155,7 +154,7 @@ def headroom(seed: int = 0) -> float:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=1)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--physics-stages", action="store_true")

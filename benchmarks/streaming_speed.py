@@ -9,14 +9,13 @@ depend on the weights). Prints the median and 90th percentile of one ``SensingCo
 
 from __future__ import annotations
 
-import argparse
 import time
 
 import numpy as np
 import torch
 
 from classifiers import FeatureSettings, PaperMaterialNet, SensingCore, StreamingNet, mfcc
-from nico_shake_env.cli import add_json_option, write_json
+from nico_shake_env.cli import ArgumentParser, add_json_option, write_json
 
 
 def _time(fn, repeats: int) -> np.ndarray:
@@ -30,7 +29,7 @@ def _time(fn, repeats: int) -> np.ndarray:
 
 
 def main(argv=None) -> dict:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--checkpoint", default=None)
     ap.add_argument("--repeats", type=int, default=300)
     add_json_option(ap)

@@ -10,7 +10,6 @@ each trial, and the ratios (parallel against sequential).
 
 from __future__ import annotations
 
-import argparse
 import json
 import shutil
 from pathlib import Path
@@ -21,11 +20,12 @@ import torch
 from classifiers.data import load_clips
 from classifiers.paper import make_split
 from classifiers.tpe import run_tpe
+from nico_shake_env.cli import ArgumentParser
 from nico_shake_env.parallel import EXECUTORS
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, required=True)
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--trials", type=int, default=16)

@@ -28,7 +28,6 @@ paper's space (:mod:`classifiers.tpe`; ``--workers`` trials at once), resumable 
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import math
@@ -41,7 +40,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from nico_shake_env.cli import refuses_bad_input
+from nico_shake_env.cli import ArgumentParser, at_least, int_list, refuses_bad_input
 from nico_shake_env.dataset import GRAMS, Target, recorded_sim_version
 from nico_shake_env.parallel import EXECUTORS, ordered_map
 from nico_shake_env.stats import t_interval
@@ -288,7 +287,7 @@ def run_split(job: tuple) -> dict:
 
 @refuses_bad_input
 def main(argv: list[str] | None = None) -> dict:
-    ap = argparse.ArgumentParser(prog="python -m classifiers.paper", description=__doc__.splitlines()[0])
+    ap = ArgumentParser(prog="python -m classifiers.paper", description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, required=True, help="dataset folder (nico_shake_env.dataset)")
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--task", choices=TASKS, default=None,
@@ -320,6 +319,9 @@ def main(argv: list[str] | None = None) -> dict:
         ap.error("--test-takes is for --split take")
     if args.tpe < 0:
         ap.error(f"--tpe must be 0 (no search) or a number of trials, got {args.tpe}")
+    for option in ("splits", "max_epochs", "threads", "workers"):
+        at_least(f"--{option.replace('_', '-')}", getattr(args, option))
+    test_takes = None if args.test_takes is None else int_list("--test-takes", args.test_takes, minimum=0)
     torch.set_num_threads(args.threads)
     log = (lambda s: None) if args.quiet else (lambda s: tqdm.write(s))
     out = args.out
@@ -328,7 +330,6 @@ def main(argv: list[str] | None = None) -> dict:
     labels, clips, target = data.labels, data.clips, data.target
     try:
         tasks = choose_tasks(args.task, data)
-        test_takes = None if args.test_takes is None else [int(t) for t in args.test_takes.split(",")]
     except ValueError as e:
         raise ValueError(f"{args.data}: {e}") from None
     n_cls = len(labels)

@@ -15,7 +15,6 @@ is paired on the same resampled recordings. Writes ``pretraining.json`` and ``pr
 
 from __future__ import annotations
 
-import argparse
 import itertools
 import json
 from pathlib import Path
@@ -24,7 +23,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from nico_shake_env.cli import refuses_bad_input
+from nico_shake_env.cli import ArgumentParser, refuses_bad_input
 from nico_shake_env.stats import group_bootstrap, percentile_interval
 
 from .clips import featurize
@@ -56,7 +55,7 @@ def _runs(data: LoadedData, seeds: int):
 
 @refuses_bad_input
 def main(argv: list[str] | None = None) -> dict:
-    ap = argparse.ArgumentParser(prog="python -m classifiers.pretraining_study", description=__doc__.splitlines()[0])
+    ap = ArgumentParser(prog="python -m classifiers.pretraining_study", description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, required=True, help="an imported dataset with two or more takes")
     ap.add_argument("--init", type=Path, required=True, help="the simulator-trained streaming checkpoint")
     ap.add_argument("--seeds", type=int, default=3, help="training seeds per choice of takes (default %(default)s)")

@@ -13,11 +13,10 @@ refused.
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 
-from nico_shake_env.cli import refuses_bad_input
+from nico_shake_env.cli import ArgumentParser, at_least, int_list, refuses_bad_input
 
 from .clips import featurize
 from .data import load_clips
@@ -62,7 +61,7 @@ def movement_table(by_movement: dict) -> str:
 
 @refuses_bad_input
 def main(argv: list[str] | None = None) -> dict:
-    ap = argparse.ArgumentParser(prog="python -m classifiers.report", description=__doc__.splitlines()[0])
+    ap = ArgumentParser(prog="python -m classifiers.report", description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, required=True)
     ap.add_argument("--checkpoint", type=Path, default=None, help="default: the shipped core")
     ap.add_argument("--shakes", default="1,2,4,8", help="comma-separated numbers of shakes (default %(default)s)")
@@ -70,6 +69,8 @@ def main(argv: list[str] | None = None) -> dict:
                     help="the per-movement table's longest run (default %(default)s)")
     ap.add_argument("--out", type=Path, default=None, help="folder to write report.json into")
     args = ap.parse_args(argv)
+    ks = tuple(int_list("--shakes", args.shakes))
+    at_least("--max-shakes", args.max_shakes)
     core = SensingCore.load(args.checkpoint) if args.checkpoint else SensingCore.load_default()
     try:
         data = load_clips(args.data, labels=core.labels)
@@ -79,7 +80,6 @@ def main(argv: list[str] | None = None) -> dict:
         raise ValueError(f"{args.data} is the dataset the core was trained on: report on clips it never heard")
     if data.sample_rate != core.features.sample_rate:
         raise ValueError(f"{args.data} is at {data.sample_rate} Hz, the core hears {core.features.sample_rate} Hz")
-    ks = tuple(int(k) for k in args.shakes.split(","))
     feats = featurize(data.clips, core.features)
     by_shakes = evaluate_streaming(core.model, data.clips, core.features, ks=ks, feats=feats)
     by_movement = accuracy_by_movement(core.model, data.clips, core.features, max_shakes=args.max_shakes,

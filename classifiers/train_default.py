@@ -24,14 +24,13 @@ committing it as ``classifiers/checkpoints/default.pt``.
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from nico_shake_env.cli import refuses_bad_input
+from nico_shake_env.cli import ArgumentParser, at_least, refuses_bad_input
 from nico_shake_env.dataset import recorded_sim_version
 from nico_shake_env.version import SIM_VERSION, check_same_simulator
 
@@ -48,9 +47,10 @@ __all__ = ["main"]
 
 @refuses_bad_input
 def main(argv: list[str] | None = None) -> dict:
-    ap = argparse.ArgumentParser(prog="python -m classifiers.train_default", description=__doc__.splitlines()[0])
+    ap = ArgumentParser(prog="python -m classifiers.train_default", description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, required=True)
     ap.add_argument("--out", type=Path, default=Path("runs/sensing/default.pt"), help="the checkpoint to write")
+    ap.add_argument("--overwrite", action="store_true", help="replace --out if it exists")
     ap.add_argument("--max-epochs", type=int, default=40)
     ap.add_argument("--max-shakes", type=int, default=8)
     ap.add_argument("--run-share", type=float, default=RUN_SHARE,
@@ -60,6 +60,13 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=1)
     args = ap.parse_args(argv)
+    for option in ("max_epochs", "max_shakes", "threads"):
+        at_least(f"--{option.replace('_', '-')}", getattr(args, option))
+    if args.out.is_dir():
+        raise ValueError(f"--out {args.out}: is a folder; give the checkpoint file to write (e.g. "
+                         f"{args.out / 'default.pt'})")
+    if args.out.exists() and not args.overwrite:
+        raise ValueError(f"--out {args.out}: exists; give --overwrite to replace it, or another --out")
     torch.set_num_threads(args.threads)
     data = load_clips(args.data)
     recorded = recorded_sim_version(data.info)

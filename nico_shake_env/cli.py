@@ -11,13 +11,40 @@ from __future__ import annotations
 import argparse
 import functools
 import json
+import re
 import sys
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["INPUT_ERRORS", "add_json_option", "refuses_bad_input", "write_json"]
+__all__ = ["INPUT_ERRORS", "ArgumentParser", "add_json_option", "at_least", "int_list", "refuses_bad_input",
+           "write_json"]
 
 INPUT_ERRORS = (ValueError, OSError)
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """An :class:`argparse.ArgumentParser` whose errors (a bad choice, a missing option, ``parser.error``) are one
+    line on stderr, ``<prog>: error: <message> (see --help)``, and exit status 2, like :func:`refuses_bad_input`'s,
+    not the usage block."""
+
+    def error(self, message: str):
+        message = str(message).strip().replace("\n", " ")
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def at_least(option: str, value: int, minimum: int = 1) -> int:
+    """An integer option's ``value``, refused (naming ``option``) below ``minimum``."""
+    if value < minimum:
+        raise ValueError(f"{option} must be an integer >= {minimum}, got {value}")
+    return value
+
+
+def int_list(option: str, text: str, minimum: int = 1) -> list[int]:
+    """A comma-separated list of integers >= ``minimum`` (``"1,2,4"``), refused naming ``option``."""
+    items = [t.strip() for t in str(text).split(",")]
+    if not all(re.fullmatch(r"[+]?[0-9]+", t) and int(t) >= minimum for t in items):
+        raise ValueError(f"{option} must be comma-separated integers >= {minimum}, got {text!r}")
+    return [int(t) for t in items]
 
 
 def refuses_bad_input(main: Callable) -> Callable:

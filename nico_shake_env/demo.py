@@ -8,7 +8,6 @@ fill samples 1-3 as columns, left ear).
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +16,7 @@ from tqdm import tqdm
 
 from .backends import SimBackend
 from .capsules import CAPSULES, MATERIALS
-from .cli import refuses_bad_input
+from .cli import ArgumentParser, refuses_bad_input
 from .commands import ShakeCommand
 
 
@@ -52,7 +51,7 @@ def spectrogram_grid(clips: dict[str, np.ndarray], sample_rate: int, path: Path)
 
 @refuses_bad_input
 def main(argv: list[str] | None = None) -> Path:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("out/demo"))
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--angle", type=float, default=0.0)

@@ -17,7 +17,6 @@ Protocols:
 
 from __future__ import annotations
 
-import argparse
 import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -28,7 +27,7 @@ from tqdm import tqdm
 
 from .backends import make_backend
 from .capsules import CAPSULES, MATERIALS, get_capsule
-from .cli import refuses_bad_input
+from .cli import ArgumentParser, refuses_bad_input
 from .commands import DEFAULT_ANGLES_DEG, DEFAULT_FREQUENCIES_HZ, ShakeCommand
 from .dataset import DatasetWriter
 from .parallel import EXECUTORS, ordered_map
@@ -127,6 +126,8 @@ def record(
     if backend == "nico" and (workers > 1 or executor != "local"):
         raise ValueError("the robot records with one local worker (there is one arm)")
     options = dict(backend_options or {})
+    if capsules is not None and not list(capsules):
+        raise ValueError("capsules (--capsules) is empty; name at least one capsule, or none for all of them")
     capsule_ids = [get_capsule(c).id for c in (capsules or [c.id for c in CAPSULES])]
     if twice := sorted({c for c in capsule_ids if capsule_ids.count(c) > 1}):
         raise ValueError(f"capsules names {twice} more than once; name each capsule once")
@@ -193,9 +194,30 @@ def _movement_counts(commands: Sequence[ShakeCommand]) -> dict[str, int]:
     return counts
 
 
+def _capsule_list(text: str) -> list[str]:
+    """``--capsules``: comma-separated capsule ids, none empty (omit the option for all 30)."""
+    ids = [c.strip() for c in text.split(",")]
+    if not all(ids):
+        raise ValueError(f"--capsules must be comma-separated capsule ids, none empty (omit it for all "
+                         f"{len(CAPSULES)}), got {text!r}")
+    return ids
+
+
+def _check_audio_file(path: Path) -> None:
+    """``--audio-file``: a readable audio file, refused naming it."""
+    import soundfile as sf
+
+    if not path.is_file():
+        raise ValueError(f"--audio-file {path}: {'not a file' if path.exists() else 'no such file'}")
+    try:
+        sf.info(str(path))
+    except (OSError, RuntimeError, sf.LibsndfileError) as e:
+        raise ValueError(f"--audio-file {path}: not readable audio ({e})") from None
+
+
 @refuses_bad_input
 def main(argv: list[str] | None = None) -> Path:
-    parser = argparse.ArgumentParser(description="Record a dataset of shakes from a backend.")
+    parser = ArgumentParser(description="Record a dataset of shakes from a backend.")
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--backend", default="sim", choices=BACKENDS)
     parser.add_argument("--protocol", default="paper", choices=("paper", "grid"))
@@ -213,13 +235,16 @@ def main(argv: list[str] | None = None) -> Path:
     parser.add_argument("--operator", default="console", choices=("console", "none"),
                         help="nico: who is asked to hand each capsule over (none: nobody, for the dry run)")
     args = parser.parse_args(argv)
+    capsules = None if args.capsules is None else _capsule_list(args.capsules)
     options = {}
     if args.backend == "nico":
+        if args.audio_file is not None:
+            _check_audio_file(args.audio_file)
         options = {"dummy_io": args.dummy_io, "audio_file": args.audio_file, "operator": args.operator}
     elif args.dummy_io or args.audio_file or args.operator != "console":
         parser.error("--dummy-io, --audio-file and --operator are for --backend nico")
     out = record(args.out, backend=args.backend, protocol=args.protocol,
-                 capsules=args.capsules.split(",") if args.capsules else None, shakes=args.shakes,
+                 capsules=capsules, shakes=args.shakes,
                  handovers=args.handovers, seed=args.seed, workers=args.workers, progress=not args.no_progress,
                  backend_options=options, executor=args.executor, ray_address=args.ray_address)
     print(f"dataset in {out}")

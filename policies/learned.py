@@ -253,6 +253,12 @@ def _fit(policy, weights, path: Path, algo: str, data: dict) -> None:
         what = f" seems to be a model of {seems}, not {algo}" if seems not in (None, algo) else ""
         raise ModelFileError(f"{path}{what}: its weights are not a {algo} policy's ({len(odd)} tensors differ, "
                              f"e.g. {odd[0]})")
+    import torch
+
+    for key, tensor in weights.items():
+        if isinstance(tensor, torch.Tensor) and tensor.is_floating_point() and not bool(torch.isfinite(tensor).all()):
+            raise ModelFileError(f"{path}: its policy.pth tensor {key!r} holds non-finite weights (NaN or inf): "
+                                 "a diverged or corrupted model")
     try:
         policy.load_state_dict(weights)
     except RuntimeError as exc:

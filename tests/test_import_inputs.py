@@ -283,3 +283,33 @@ def test_a_missing_labels_csv_is_one_line_naming_it(src, tmp_path, refused):
     (tmp_path / "labels.csv").unlink()
     refused(import_main, _argv(src, tmp_path / "ds"), r"labels.csv: cannot read the labels CSV \(No such file")
     assert not (tmp_path / "ds").exists()
+
+
+# ---- names, headers and numbers a tester found ---------------------------------------------------------------
+def test_a_pattern_group_that_is_not_a_label_column_is_refused_naming_it(src, tmp_path):
+    with pytest.raises(ValueError, match=r"group 'tkae' is not a label column; the groups can be material, "
+                                         r"weight_g, take, capsule_id"):
+        import_folder(src, tmp_path / "ds", pattern=r"(?P<tkae>\w)\.wav", material="rice")
+    assert not (tmp_path / "ds").exists()
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("file,material,material,take\na.wav,rice,rice,0\n", r"labels.csv: the labels CSV has the column 'material' "
+                                                         r"more than once"),
+    ("file,material,weight_g,take\na.wav,rice,2,0\nb.wav,rice,1_000,0\nc.wav,sand,4,0\n",
+     r"b.wav: label 'weight_g' is '1_000'; write the number without '_'"),
+    ("file,material,weight_g,take\na.wav,rice,2,0\nb.wav,rice,3,1_0\nc.wav,sand,4,0\n",
+     r"b.wav: label 'take' is '1_0'; write the number without '_'"),
+    ("file,material\na.wav,rice\nb.wav,ri\u200bce\nc.wav,sand\n", r"b.wav: label 'material' is 'ri\\u200bce', which "
+                                                                   r"holds invisible or control characters"),
+], ids=["duplicated column", "weight with _", "take with _", "zero-width space"])
+def test_a_label_a_spreadsheet_would_not_write_is_refused_naming_file_and_column(src, tmp_path, text, message):
+    _write_labels(text)(src)
+    _refused_by_import(src, tmp_path / "ds", DatasetError, message)
+
+
+@pytest.mark.parametrize("name", [".hidden.wav", "line\nbreak.wav"], ids=["dot", "newline"])
+def test_a_file_name_that_cannot_name_clips_is_refused_before_anything_is_written(src, tmp_path, name):
+    _wav(src / name)
+    _write_labels("file,material\n" + "".join(f"{n},rice\n" for n in LABELS) + f'"{name}",rice\n')(src)
+    _refused_by_import(src, tmp_path / "ds", DatasetError, r"src: file names .* start with '.' or hold control")

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import copy
 import math
+import re
 import warnings
 
 import numpy as np
@@ -272,3 +273,132 @@ def test_training_options_are_checked_before_anything_is_recorded(tmp_path, refu
     argv = ["--out", str(tmp_path / "agent"), "--dataset", str(tmp_path / "none"), option, value]
     name = option.lstrip("-").replace("-", "_")
     refused(refuses_bad_input(main), argv, rf"{name} must be an integer >= \d, got {value}")
+
+
+# ---- reset options, replayed labels, the dataset argument ------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def two_capsules(tmp_path_factory):
+    from nico_shake_env.record import record
+
+    out = tmp_path_factory.mktemp("two")
+    record(out, protocol="grid", capsules=["rice-1", "coins-2"], shakes=9, handovers=1, seed=5, progress=False)
+    return out
+
+
+@pytest.mark.parametrize(("options", "pattern"), [
+    ({"capsul": "coins-2"}, r"reset options \['capsul'\] unknown; the valid keys are 'capsule', 'handover'"),
+    (["rice-1"], r"reset options must be a dict .* got a list"),
+    ("rice-1", r"reset options must be a dict .* got a str"),
+])
+def test_reset_options_other_than_capsule_and_handover_are_refused(two_capsules, options, pattern):
+    import gymnasium as gym
+
+    env = gym.make("NicoShake-v1", backend="replay", dataset=str(two_capsules))
+    with pytest.raises(ValueError, match=pattern):
+        env.reset(seed=0, options=options)
+    assert env.reset(seed=0, options={"capsule": "coins-2", "handover": None})[1]["capsule"] == "coins-2"
+    env.close()
+
+
+def _relabelled(src, dst, **fields):
+    """The dataset ``src`` copied to ``dst`` with the rice-1 rows' ``fields`` changed."""
+    import csv
+    import shutil
+
+    shutil.copytree(src, dst)
+    with open(dst / "manifest.csv", newline="") as f:
+        reader = csv.DictReader(f)
+        rows, columns = list(reader), reader.fieldnames
+    for row in rows:
+        if row["capsule_id"] == "rice-1":
+            row.update(fields)
+    with open(dst / "manifest.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, columns)
+        writer.writeheader()
+        writer.writerows(rows)
+    return dst
+
+
+@pytest.mark.parametrize(("fields", "pattern"), [
+    ({"capsule_id": "myrice"}, r"capsule_id 'myrice' is not one of the catalogue's"),
+    ({"material": "coins", "weight_g": "39.1"}, r"material 'coins' is not that of capsule 'rice-1' \('rice'\)"),
+    ({"weight_g": "39.1"}, r"weight_g 39.1 is not that of capsule 'rice-1'"),
+    ({"weight_g": ""}, r"weight_g nan is not that of capsule 'rice-1'"),
+])
+def test_a_replayed_row_the_catalogue_contradicts_is_refused_naming_it(two_capsules, tmp_path, fields, pattern):
+    import gymnasium as gym
+
+    from nico_shake_env.dataset import DatasetError
+
+    data = _relabelled(two_capsules, tmp_path / "relabelled", **fields)
+    with pytest.raises(DatasetError, match=re.escape(str(data / "manifest.csv")) + r", row \d+ \(.*\): " + pattern):
+        gym.make("NicoShake-v1", backend="replay", dataset=str(data))
+
+
+def test_a_dataset_that_is_not_a_path_is_refused_naming_the_argument():
+    import gymnasium as gym
+
+    with pytest.raises(ValueError, match=r"dataset must be a folder path \(a str or os.PathLike\), got a int: 123"):
+        gym.make("NicoShake-v1", backend="replay", dataset=123)
+
+
+# ---- the benchmark's and the training job's options ------------------------------------------------------
+
+
+@pytest.mark.parametrize(("argv", "pattern"), [
+    (["--model", "nonexist.zip"], r"--model nonexist.zip: no such file"),
+    (["--episodes-per-handover", "0"], r"--episodes-per-handover must be an integer >= 1, got 0"),
+    (["--episodes-per-handover", "-1"], r"--episodes-per-handover must be an integer >= 1, got -1"),
+    (["--noise-gains", "x"], r"--noise-gains takes comma-separated numbers.*got 'x'"),
+    (["--env-kwargs", "shakebudget=3"], r"--env-kwargs \['shakebudget'\]: not arguments of NicoShake-v1; it takes "
+                                        r"backend, .*shake_budget"),
+])
+def test_benchmark_options_are_checked_before_any_data_are_recorded(tmp_path, refused, argv, pattern):
+    from nico_shake_env.cli import refuses_bad_input
+    from nico_shake_env.evaluation.benchmark import main
+
+    root = tmp_path / "data"
+    refused(refuses_bad_input(main), ["--data-root", str(root), "--out", str(tmp_path / "out"), *argv], pattern)
+    assert not root.exists()
+
+
+def test_a_benchmark_out_that_is_a_file_is_refused(tmp_path, refused):
+    from nico_shake_env.cli import refuses_bad_input
+    from nico_shake_env.evaluation.benchmark import main
+
+    (tmp_path / "out").write_text("keep")
+    refused(refuses_bad_input(main), ["--data-root", str(tmp_path / "data"), "--out", str(tmp_path / "out")],
+            r"--out .*out is a file; it must be a folder")
+    assert not (tmp_path / "data").exists()
+
+
+@pytest.mark.parametrize(("config", "pattern"), [
+    ({"env_kwargs": ["x"]}, r"field 'env_kwargs' must be a dict"),
+    ({"env_id": "CartPole-v1"}, r"field 'env_id' 'CartPole-v1' is not a NicoShake id; valid: NicoShake-v0"),
+    ({"env_id": "os:system"}, r"field 'env_id' 'os:system' is not a NicoShake id"),
+])
+def test_a_bad_config_beside_a_benchmarked_model_is_named(tmp_path, config, pattern):
+    import json
+
+    from nico_shake_env.evaluation.benchmark import agent_env_kwargs
+
+    (tmp_path / "config.json").write_text(json.dumps(config))
+    with pytest.raises(ValueError, match=re.escape(str(tmp_path / "config.json")) + ": " + pattern):
+        agent_env_kwargs(tmp_path / "model.zip")
+
+
+def test_training_over_a_model_needs_overwrite(tmp_path, refused):
+    from nico_shake_env.cli import refuses_bad_input
+    from nico_shake_env.jobs.train import main, train
+
+    (tmp_path / "agent").mkdir()
+    (tmp_path / "agent" / "model.zip").write_bytes(b"keep")
+    argv = ["--out", str(tmp_path / "agent"), "--dataset", str(tmp_path / "none")]
+    refused(refuses_bad_input(main), argv, r"--out .*agent holds a model already .*give --overwrite")
+    with pytest.raises(ValueError, match="give --overwrite"):
+        train(out=tmp_path / "agent", dataset=tmp_path / "none")
+    assert (tmp_path / "agent" / "model.zip").read_bytes() == b"keep"
+    with pytest.raises(FileNotFoundError, match="no dataset in"):  # with --overwrite it goes on, to the missing data
+        main([*argv, "--overwrite"])

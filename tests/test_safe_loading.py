@@ -280,3 +280,51 @@ def test_a_bad_config_beside_a_model_is_named(tmp_path, content):
     (tmp_path / "config.json").write_bytes(content)
     with pytest.raises(ModelFileError, match=re.escape(str(tmp_path / "config.json"))):
         LearnedPolicy(model)
+
+
+def test_non_finite_weights_are_refused_naming_the_file_and_the_tensor(ppo_zip, tmp_path):
+    import io
+
+    with zipfile.ZipFile(ppo_zip) as z:
+        weights = torch.load(io.BytesIO(z.read("policy.pth")), weights_only=True)
+    name = next(k for k, v in weights.items() if v.is_floating_point())
+    weights[name] = torch.full_like(weights[name], float("nan"))
+    buffer = io.BytesIO()
+    torch.save(weights, buffer)
+    nan = _copy(ppo_zip, tmp_path / "nan" / "model.zip", members={"policy.pth": buffer.getvalue()})
+    with pytest.raises(ModelFileError, match=re.escape(f"{nan}: its policy.pth tensor {name!r} holds non-finite")):
+        LearnedPolicy(nan)
+
+
+# ---- hyperparameter files: one error naming the file, the entry, the key ---------------------------------
+
+
+@pytest.mark.parametrize(("text", "pattern"), [
+    ("NicoShake-v1:\n  n_envs: 4\n   n_steps: [1\n", r"{conf}, line \d+: not valid YAML"),
+    ("NicoShake-v1: 5\n", r"{conf}: entry 'NicoShake-v1' must map hyperparameters to values, not be a int"),
+    ("- NicoShake-v1\n", r"{conf} must map env ids to their hyperparameters, not be a list"),
+    ("just a string\n", r"{conf} must map env ids to their hyperparameters, not be a str"),
+    ("NicoShake-v1:\n  n_envs: 0\n", r"{conf}, NicoShake-v1: key 'n_envs' must be an integer >= 1, got 0"),
+    ("NicoShake-v1:\n  n_timesteps: -5\n", r"{conf}, NicoShake-v1: key 'n_timesteps' must be an integer >= 1"),
+    ("NicoShake-v1:\n  learning_rate: lin_abc\n",
+     r"{conf}, NicoShake-v1: key 'learning_rate': 'lin_abc' is not a linear schedule"),
+])
+def test_a_bad_hyperparameter_file_is_one_error_naming_it(tmp_path, text, pattern):
+    conf = tmp_path / "bad.yml"
+    conf.write_text(text)
+    with pytest.raises(ValueError, match=pattern.replace("{conf}", re.escape(str(conf)))) as err:
+        read_hyperparams(conf)
+    assert "\n" not in str(err.value)
+
+
+def test_a_wrapper_argument_that_names_a_file_is_refused(tmp_path):
+    keep = tmp_path / "keep"
+    keep.write_text("the user's")
+    conf = tmp_path / "writes.yml"
+    conf.write_text(json.dumps({"NicoShake-v1": {"env_wrapper": [
+        {"stable_baselines3.common.monitor.Monitor": {"filename": str(keep)}}]}}))
+    with pytest.raises(ValueError, match=re.escape(f"{conf}, NicoShake-v1: env_wrapper "
+                                                   "'stable_baselines3.common.monitor.Monitor': keys ['filename'] "
+                                                   "name files or folders; hyperparameter files may not name files")):
+        train_main(["--conf-file", str(conf), "--out", str(tmp_path / "out"), "--dataset", str(tmp_path / "none")])
+    assert keep.read_text() == "the user's"

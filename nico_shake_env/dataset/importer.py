@@ -47,7 +47,7 @@ import soundfile as sf
 from tqdm import tqdm
 
 from ..audio.resample import resample
-from ..cli import refuses_bad_input
+from ..cli import ArgumentParser, refuses_bad_input
 from ..recording import SAMPLE_RATE
 from .format import GRAMS, ClipRow, DatasetError, Target
 from .writer import DatasetWriter
@@ -142,6 +142,10 @@ def _csv_labels(path: Path, needed: dict[str, str]) -> dict[str, dict[str, str]]
         raise DatasetError(f"{path}: the labels CSV is not UTF-8 text (byte 0x{e.object[e.start]:02x} at {e.start}); "
                            "save it as UTF-8 (a spreadsheet's 'CSV UTF-8')") from None
     reader = csv.DictReader(io.StringIO(text, newline=""), skipinitialspace=True)
+    header = reader.fieldnames or []
+    if twice := sorted({c for c in header if header.count(c) > 1}):
+        raise DatasetError(f"{path}: the labels CSV has the column {', '.join(map(repr, twice))} more than once; "
+                           "keep one")
     for column, why in {"file": "each file's name in SRC", **needed}.items():
         if column not in (reader.fieldnames or ()):
             raise DatasetError(f"{path}: the labels CSV needs a {column!r} column ({why}); its columns are "
@@ -156,8 +160,9 @@ def _csv_labels(path: Path, needed: dict[str, str]) -> dict[str, dict[str, str]]
     return labels
 
 
-def _pattern_labels(pattern: str, needed: dict[str, str], files: list[Path]) -> dict[str, dict[str, str]]:
-    """The named groups of ``pattern`` over the names of the ``files`` it matches."""
+def _pattern_labels(pattern: str, needed: dict[str, str], files: list[Path], column: str) -> dict[str, dict[str, str]]:
+    """The named groups of ``pattern`` (label columns: ``column`` holds the target) over the names of the ``files``
+    it matches."""
     try:
         regex = re.compile(pattern)
     except re.error as e:
@@ -165,16 +170,21 @@ def _pattern_labels(pattern: str, needed: dict[str, str], files: list[Path]) -> 
     for group, why in needed.items():
         if group not in regex.groupindex:
             raise ValueError(f"pattern {pattern!r} has no (?P<{group}>...) group ({why})")
+    valid = ("material", column, "take", "capsule_id")
+    if unknown := [g for g in regex.groupindex if g not in valid]:
+        raise ValueError(f"pattern (--pattern) {pattern!r}: group {', '.join(map(repr, unknown))} is not a label "
+                         f"column; the groups can be {', '.join(valid)}")
     return {p.name: m.groupdict() for p in files if (m := regex.fullmatch(p.name))}
 
 
 def _labels(files: list[Path], labels_csv: str | Path | None, pattern: str | None,
-            needed: dict[str, str]) -> dict[str, dict[str, str | None]]:
+            needed: dict[str, str], column: str) -> dict[str, dict[str, str | None]]:
     """Each file's labels by name (and the labels CSV's rows for other files); refused unless every file has some."""
     if labels_csv is not None:
         labels, why = _csv_labels(Path(labels_csv), needed), f"no label in the labels CSV {labels_csv}"
     else:
-        labels, why = _pattern_labels(pattern, needed, files), f"file name does not match the pattern {pattern!r}"
+        labels = _pattern_labels(pattern, needed, files, column)
+        why = f"file name does not match the pattern {pattern!r}"
     if unlabelled := [p.name for p in files if p.name not in labels]:
         raise DatasetError(f"{_listed(unlabelled)}: {why}; every file in {files[0].parent} needs labels. Nothing "
                            "was written")
@@ -187,6 +197,8 @@ def _number(label: dict[str, str | None], column: str, kind: type, path: Path) -
     text = (label.get(column) or "").strip()
     if not text:
         return None
+    if "_" in text:  # Python's int and float read 1_000; a spreadsheet does not
+        raise DatasetError(f"{path}: label {column!r} is {text!r}; write the number without '_'")
     try:
         value = kind(text)
     except ValueError:
@@ -202,6 +214,10 @@ def _fields(path: Path, label: dict[str, str | None], take: int, column: str, ma
     name = label.get("material") or material
     if not name:
         raise DatasetError(f"{path}: no material in its labels and no default material given")
+    for key, text in (("material", name), ("capsule_id", label.get("capsule_id") or "")):
+        if not text.isprintable():
+            raise DatasetError(f"{path}: label {key!r} is {text!r}, which holds invisible or control characters; "
+                               "retype it")
     value = _number(label, column, float, path)
     file_take = _number(label, "take", int, path)
     return {"capsule_id": label.get("capsule_id") or name, "material": name,
@@ -312,6 +328,10 @@ def _audio_files(src: Path, out: Path) -> list[Path]:
     files = sorted(p for p in src.iterdir() if p.is_file() and p.suffix.lower() in AUDIO_SUFFIXES)
     if not files:
         raise DatasetError(f"{src}: no .wav or .flac files")
+    if odd := [p.name for p in files if p.name.startswith(".") or not p.name.isprintable() or "/" in p.name
+               or "\\" in p.name]:
+        raise DatasetError(f"{src}: file names {_listed(map(repr, odd))} start with '.' or hold control characters "
+                           "or slashes, which cannot name clips; rename them. Nothing was written")
     stems = [p.stem for p in files]
     if twins := sorted({p.name for p in files if stems.count(p.stem) > 1}):
         raise DatasetError(f"{src}: {twins} share a name stem, which names their clips and group: rename one")
@@ -363,7 +383,7 @@ def import_folder(
     if target is not None:
         needed[column] = "the --target column"
     files = _audio_files(src, out)
-    labels = _labels(files, labels_csv, pattern, needed)
+    labels = _labels(files, labels_csv, pattern, needed, column)
     fields = [_fields(p, labels[p.name], take, column, material) for take, p in enumerate(files)]
     sources = [_plan(p, f, n, hop, sample_rate, channels)
                for p, f in zip(tqdm(files, desc="checking", unit="file", disable=not progress), fields, strict=True)]
@@ -393,7 +413,7 @@ def import_folder(
 
 @refuses_bad_input
 def main(argv: list[str] | None = None) -> ImportSummary:
-    parser = argparse.ArgumentParser(
+    parser = ArgumentParser(
         prog="python -m nico_shake_env.dataset.importer", description=__doc__.split("\n\n", 1)[1],
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("src", type=Path, help="folder of .wav/.flac files")

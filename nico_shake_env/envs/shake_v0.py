@@ -6,7 +6,8 @@ import copy
 import itertools
 import math
 import numbers
-from collections.abc import Sequence
+import os
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import gymnasium as gym
@@ -17,7 +18,7 @@ from gymnasium.utils import EzPickle
 from classifiers import SensingCore
 
 from ..backends import BACKENDS, ReplayBackend, make_backend
-from ..capsules import MATERIALS, get_capsule
+from ..capsules import CAPSULES, MATERIALS, get_capsule
 from ..commands import (
     ANGLE_RANGE_DEG,
     COUNT_RANGE,
@@ -37,6 +38,7 @@ __all__ = ["NicoShakeEnv"]
 
 WEIGHT_SCALE_G = 70.0  # the heaviest capsule holds 61.8 g; weights are observed as a share of 70 g
 N_OBS = len(MATERIALS) + 6
+RESET_OPTIONS = ("capsule", "handover")
 
 
 class NicoShakeEnv(gym.Env, EzPickle):
@@ -98,7 +100,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
     |---|---|---|
     | ``backend`` | ``"sim"`` | ``"sim"``, ``"replay"`` or ``"nico"`` (:func:`~nico_shake_env.backends.make_backend`) |
     | ``backend_kwargs`` | ``None`` | more arguments of the backend, plain data (``{"dummy_io": True, ...}``) |
-    | ``dataset`` | ``None`` | dataset folder, for ``"replay"`` |
+    | ``dataset`` | ``None`` | dataset folder, for ``"replay"``, of capsules of ``CAPSULES`` (their material, weight) |
     | ``sensing`` | ``None`` | a checkpoint path, or a ``SensingCore`` (copied); ``None``: the shipped one |
     | ``capsules`` | all the backend holds | capsule ids to draw from (at least one) |
     | ``angles``, ``frequencies``, ``counts`` | ``(0, 45, 90)``, ``(0.75, 1, 1.5)``, ``(1, 2)`` | the action grid |
@@ -188,9 +190,17 @@ class NicoShakeEnv(gym.Env, EzPickle):
         # and kept beside the replayed dataset for the next process
         self._weights = embeddings.weights_key(self.sensing)
         self._replayed = self.backend.dataset if isinstance(self.backend, ReplayBackend) else None
-        self._encoded = embeddings.store(self._weights, self._replayed)
+        if self._replayed is not None:
+            try:
+                _check_catalogued(self._replayed)
+            except BaseException:
+                self.backend.close()
+                raise
+        self._core_settings = embeddings.core_settings(self.sensing)
+        self._encoded = embeddings.store(self._weights, self._replayed, settings=self._core_settings)
         if self._replayed is not None and not self._replayed.has_audio:
-            _check_embedded(self._replayed, embeddings.missing(self._weights, self._replayed))
+            _check_embedded(self._replayed, embeddings.missing(self._weights, self._replayed,
+                                                               settings=self._core_settings))
 
     # ---- the action grid ---------------------------------------------------------------------------------
     def decode_action(self, action: int) -> ShakeCommand | None:
@@ -207,7 +217,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
     # ---- the Gymnasium API -------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        options = options or {}
+        options = _reset_options(options)
         capsule_id = options.get("capsule")
         if capsule_id is None:
             capsule_id = self.capsule_ids[int(self.np_random.integers(len(self.capsule_ids)))]
@@ -260,7 +270,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
 
     def close(self) -> None:
         if self._replayed is not None:
-            embeddings.save(self._weights, self._replayed)
+            embeddings.save(self._weights, self._replayed, settings=self._core_settings)
         self.backend.close()
 
     def last_recording(self) -> Recording | None:
@@ -415,6 +425,9 @@ def _make_backend(name, backend_kwargs, dataset, noise_gain, noise_dir):
             raise ValueError(f"backend_kwargs[{key!r}]: give it as the env's own argument "
                              f"({'dataset' if key == 'dataset_dir' else key}=...)")
     if dataset is not None:
+        if not isinstance(dataset, str | os.PathLike):
+            raise ValueError(f"dataset must be a folder path (a str or os.PathLike), got a {type(dataset).__name__}: "
+                             f"{dataset!r}")
         if name != "replay":
             raise ValueError(f"dataset is for backend='replay', not {name!r}")
         kwargs["dataset_dir"] = dataset
@@ -441,3 +454,35 @@ def _check_embedded(dataset, missing: list[int]) -> None:
         raise DatasetError(f"{dataset.where(missing[0])} and {len(missing) - 1} more clips: this dataset holds "
                            "shake embeddings of another sensing core and no audio; replay it with the core it was "
                            f"made for, or record its audio with `{command}`")
+
+
+def _reset_options(options) -> dict:
+    """``reset``'s ``options``: None or a dict with no keys but :data:`RESET_OPTIONS`."""
+    if options is None:
+        return {}
+    if not isinstance(options, Mapping):
+        raise ValueError(f"reset options must be a dict (keys {', '.join(RESET_OPTIONS)}) or None, "
+                         f"got a {type(options).__name__}: {options!r}")
+    if unknown := [k for k in options if k not in RESET_OPTIONS]:
+        raise ValueError(f"reset options {unknown} unknown; the valid keys are {', '.join(map(repr, RESET_OPTIONS))}")
+    return dict(options)
+
+
+_CATALOGUE = {capsule.id: capsule for capsule in CAPSULES}
+
+
+def _check_catalogued(dataset) -> None:
+    """Refuse to replay a row the env would score wrongly: a capsule_id not in the catalogue (``CAPSULES``), or a
+    material or weight_g (NaN: unknown) that is not the catalogue's for that capsule; the env scores both."""
+    for i, row in enumerate(dataset.rows):
+        capsule = _CATALOGUE.get(row.capsule_id)
+        if capsule is None:
+            raise DatasetError(f"{dataset.where(i)}: capsule_id {row.capsule_id!r} is not one of the catalogue's "
+                               f"capsules, whose contents the env scores against; valid ids: {', '.join(_CATALOGUE)}")
+        if row.material != capsule.material:
+            raise DatasetError(f"{dataset.where(i)}: material {row.material!r} is not that of capsule "
+                               f"{capsule.id!r} ({capsule.material!r})")
+        weight = row.weight_g
+        if not (math.isfinite(weight) and abs(weight - capsule.weight_g) <= 1e-6 * capsule.weight_g):
+            raise DatasetError(f"{dataset.where(i)}: weight_g {weight!r} is not that of capsule {capsule.id!r} "
+                               f"({capsule.weight_g!r} g)")

@@ -21,13 +21,16 @@ Writes ``benchmark.json``, ``benchmark.md``, ``confusions.json`` (fitted on the 
 
 from __future__ import annotations
 
-import argparse
+import inspect
 import json
 from pathlib import Path
 
+import gymnasium as gym
 import torch
+from gymnasium.envs.registration import load_env_creator
 
 from .. import DEFAULT_ENV_ID
+from ..cli import ArgumentParser
 from ..jobs.cli import parse_pairs
 from ..jobs.data import AGENT, BENCHMARK, DATA_ROOT, ensure_dataset
 from .analyses import analyse, choose_rules
@@ -43,14 +46,47 @@ def agent_env_kwargs(model: Path | None) -> dict:
     config = None if model is None else Path(model).parent / "config.json"
     if config is None or not config.is_file():
         return {}
-    config = json.loads(config.read_text())
+    where = config
+    try:
+        config = json.loads(config.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{where}: not JSON ({exc})") from None
+    if not isinstance(config, dict):
+        raise ValueError(f"{where}: must hold a JSON object, got a {type(config).__name__}")
     kwargs = config.get("env_kwargs", {})
+    if not isinstance(kwargs, dict):
+        raise ValueError(f"{where}: field 'env_kwargs' must be a dict of the env's arguments, got {kwargs!r}")
+    env_id = config.get("env_id", DEFAULT_ENV_ID)
+    if env_id not in _NICO_IDS:
+        raise ValueError(f"{where}: field 'env_id' {env_id!r} is not a NicoShake id; valid: {', '.join(_NICO_IDS)}")
     kept = {k: v for k, v in kwargs.items() if k not in ("backend", "dataset", "noise_gain", "noise_dir", "capsules")}
-    return {"env_id": f"nico_shake_env:{config.get('env_id', DEFAULT_ENV_ID)}", **kept}
+    return {"env_id": f"nico_shake_env:{env_id}", **kept}
+
+
+_NICO_IDS = tuple(sorted(i for i in gym.registry if i.startswith("NicoShake-")))
+
+
+def _check_task(task: dict) -> None:
+    """Refuse env arguments (``--env-kwargs``, the agent's config.json) the env's class does not take."""
+    env_id = str(task.get("env_id", DEFAULT_ENV_ID)).removeprefix("nico_shake_env:")
+    if env_id not in _NICO_IDS:
+        raise ValueError(f"--env-kwargs env_id {env_id!r} is not a NicoShake id; valid: {', '.join(_NICO_IDS)}")
+    entry = gym.registry[env_id].entry_point
+    env_class = entry if callable(entry) else load_env_creator(entry)
+    taken = [name for name in inspect.signature(env_class).parameters if name != "self"]
+    if unknown := [k for k in task if k != "env_id" and k not in taken]:
+        raise ValueError(f"--env-kwargs {unknown}: not arguments of {env_id}; it takes {', '.join(taken)}")
+
+
+def _gains(text: str) -> list[float]:
+    try:
+        return [float(g) for g in text.split(",")]
+    except ValueError:
+        raise ValueError(f"--noise-gains takes comma-separated numbers, e.g. 0,0.05,0.1; got {text!r}") from None
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(prog="evaluate.py", description=__doc__.splitlines()[0])
+    parser = ArgumentParser(prog="evaluate.py", description=__doc__.splitlines()[0])
     parser.add_argument("--model", type=Path, default=None, help="a train_agent.py model.zip (optional)")
     parser.add_argument("--trust-pickles", action="store_true",
                         help="load the model zip and vecnormalize.pkl the Stable-Baselines3 way, which RUNS CODE "
@@ -68,14 +104,23 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
                         help="the task's arguments (default: the agent's, from its config.json; else the env's)")
     args = parser.parse_args(argv)
+    # every input is checked before any data are recorded (minutes)
+    if args.model is not None and not args.model.is_file():
+        raise ValueError(f"--model {args.model}: no such file")
+    if args.out.is_file():
+        raise ValueError(f"--out {args.out} is a file; it must be a folder (or a new one)")
+    if args.episodes_per_handover < 1:
+        raise ValueError(f"--episodes-per-handover must be an integer >= 1, got {args.episodes_per_handover}")
+    gains = _gains(args.noise_gains)
+    task = {**agent_env_kwargs(args.model), **parse_pairs(args.env_kwargs)}
+    _check_task(task)
     torch.set_num_threads(1)
     data = args.dataset or ensure_dataset(BENCHMARK, args.data_root)
     agent_data = args.agent_data or ensure_dataset(AGENT, args.data_root)
-    task = {**agent_env_kwargs(args.model), **parse_pairs(args.env_kwargs)}
     capsules = args.capsules.split(",") if args.capsules else None
     models = {"learned": args.model} if args.model is not None else {}
     results = {}
-    for gain in (float(g) for g in args.noise_gains.split(",")):
+    for gain in gains:
         common = {"noise_gain": gain, "capsules": capsules, "episodes": args.episodes_per_handover}
         confusions, best_rule = choose_rules(agent_data, task, seed=args.seed + 1, **common)
         rows, runs, plan = measure(data, agent_data, task, confusions, best_rule, models, seed=args.seed,

@@ -9,7 +9,6 @@ live under a data root (default ``data/`` under the folder a job runs from)::
 
 from __future__ import annotations
 
-import argparse
 import json
 import multiprocessing
 from collections.abc import Iterator
@@ -18,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .. import CAPSULES, SIM_VERSION
-from ..cli import refuses_bad_input
+from ..cli import ArgumentParser, at_least, refuses_bad_input
 from ..dataset import FORMAT_VERSION, recorded_sim_version
 
 __all__ = ["AGENT", "BENCHMARK", "DATA_ROOT", "DATASETS", "PlannedDataset", "SENSING_DATA_SEED", "ensure_dataset",
@@ -157,12 +156,15 @@ def _stale(path: Path, planned: PlannedDataset) -> str | None:
 
 @refuses_bad_input
 def main(argv: list[str] | None = None) -> list[Path]:
-    parser = argparse.ArgumentParser(prog="python -m nico_shake_env.jobs.data",
-                                     description="Record the main job's datasets.")
+    parser = ArgumentParser(prog="python -m nico_shake_env.jobs.data",
+                            description="Record the main job's datasets.")
     parser.add_argument("--root", type=Path, default=DATA_ROOT, help="folder of the datasets (default: %(default)s)")
     parser.add_argument("--only", default=",".join(DATASETS), help="comma-separated (default: %(default)s)")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
+    at_least("--workers", args.workers)
+    if args.root.exists() and not args.root.is_dir():
+        raise ValueError(f"--root {args.root}: not a folder; --root is the folder of the datasets")
     names = args.only.split(",")
     if unknown := sorted(set(names) - set(DATASETS)):
         parser.error(f"--only: unknown datasets {unknown}; the plan has {list(DATASETS)}")

@@ -24,7 +24,6 @@ its confirmation agents in ``OUT/trials/<number>/seed<seed>/``.
 
 from __future__ import annotations
 
-import argparse
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,7 +33,7 @@ import yaml
 
 from classifiers.tpe import journal_storage, optimize_shared
 
-from ..cli import refuses_bad_input
+from ..cli import ArgumentParser, refuses_bad_input
 from ..envs import embeddings
 from ..evaluation.play import learned_rows
 from ..parallel import ordered_map
@@ -126,8 +125,8 @@ def main(argv: list[str] | None = None) -> dict:
     import torch
     from optuna.trial import TrialState
 
-    parser = argparse.ArgumentParser(prog="python -m nico_shake_env.jobs.search",
-                                     description=__doc__.splitlines()[0])
+    parser = ArgumentParser(prog="python -m nico_shake_env.jobs.search",
+                            description=__doc__.splitlines()[0])
     parser.add_argument("--trials", type=int, default=24)
     parser.add_argument("--validation-data", required=True, help="comma-separated dataset folders to score on")
     parser.add_argument("--timesteps", type=int, default=None, help="per trial (default: n_timesteps of the yml)")
@@ -147,6 +146,9 @@ def main(argv: list[str] | None = None) -> dict:
     args = parser.parse_args(argv)
     if args.trials < 1:
         parser.error(f"--trials must be at least 1, got {args.trials}")
+    for option in ("workers", "episodes_per_handover") + (("timesteps",) if args.timesteps is not None else ()):
+        if getattr(args, option) < 1:
+            parser.error(f"--{option.replace('_', '-')} must be at least 1, got {getattr(args, option)}")
     if args.confirm < 0 or (args.confirm and args.confirm_seeds < 1):
         parser.error(f"--confirm {args.confirm} --confirm-seeds {args.confirm_seeds}: need K >= 0 and, with K, "
                      "at least one seed")

@@ -18,14 +18,14 @@ seconds: the learned agents at each cost against the rules' fronts).
 
 from __future__ import annotations
 
-import argparse
 import json
+import math
 from dataclasses import replace
 from pathlib import Path
 
 import torch
 
-from ..cli import refuses_bad_input
+from ..cli import ArgumentParser, at_least, refuses_bad_input
 from ..evaluation.analyses import analyse, choose_rules, fill_oracle
 from ..evaluation.play import learned_rows, measure
 from ..evaluation.plots import pareto_plot
@@ -65,9 +65,20 @@ def _run_row(result: dict, on_agent_data: dict) -> dict:
             "mean_return_on_agent_data": on_agent_data["mean_return"]}
 
 
+def _costs(text: str) -> list[float]:
+    """``--costs``: comma-separated shaking costs, finite numbers >= 0."""
+    try:
+        costs = [float(c) for c in text.split(",")]
+    except ValueError:
+        costs = []
+    if not costs or not all(math.isfinite(c) and c >= 0 for c in costs):
+        raise ValueError(f"--costs must be comma-separated finite numbers >= 0 (costs per second), got {text!r}")
+    return costs
+
+
 @refuses_bad_input
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(prog="python -m nico_shake_env.jobs.sweep", description=__doc__.splitlines()[0])
+    parser = ArgumentParser(prog="python -m nico_shake_env.jobs.sweep", description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5, help="training seeds (default: %(default)s)")
     parser.add_argument("--data-seeds", type=int, default=2, help="benchmark data seeds (default: %(default)s)")
     parser.add_argument("--costs", default=f"{TASK_COST:g},0.1,0.2", help="shaking costs to train at (Pareto plot)")
@@ -89,8 +100,13 @@ def main(argv: list[str] | None = None) -> dict:
                         help="more of the task's arguments, for training and benchmark alike (not the cost)")
     parser.add_argument("--out", type=Path, default=Path("runs/sweep"))
     args = parser.parse_args(argv)
+    for option in ("seeds", "data_seeds", "workers", "episodes_per_handover"):
+        at_least(f"--{option.replace('_', '-')}", getattr(args, option))
+    at_least("--cost-seeds", args.cost_seeds, minimum=0)
+    if args.timesteps is not None:
+        at_least("--timesteps", args.timesteps)
+    costs = _costs(args.costs)
     torch.set_num_threads(1)
-    costs = [float(c) for c in args.costs.split(",")]
     if TASK_COST not in costs:
         costs.insert(0, TASK_COST)
     extra = parse_pairs(args.env_kwargs)

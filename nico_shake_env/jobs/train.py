@@ -12,7 +12,6 @@ configuration), ``learning_curve.png``, ``checkpoints/`` and TensorBoard logs in
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
 from contextlib import nullcontext
@@ -22,6 +21,7 @@ import gymnasium as gym
 
 from policies.learned import ALGOS, algo_class
 
+from ..cli import ArgumentParser
 from ..evaluation.plots import learning_curve
 from .callbacks import ShakeEvalCallback
 from .cli import parse_pairs
@@ -49,6 +49,7 @@ def train(
     eval_episodes: int = 60,
     progress_bar: bool = True,
     benchmark_meanwhile: bool = False,
+    overwrite: bool = False,
 ) -> Path:
     """Train and save a model; returns the path of ``model.zip``.
 
@@ -57,6 +58,7 @@ def train(
     ``data_root`` when given, else the yml's, else the plan's under ``data/``; the plan's are recorded if missing.
     ``benchmark_meanwhile``: when training on the plan's agent data, record the plan's benchmark data beside it on
     the core training leaves idle (:func:`nico_shake_env.jobs.data.recorded_meanwhile`), as the main job does.
+    ``overwrite``: train even where ``out`` holds a ``model.zip`` already (else refused, before anything runs).
     """
     import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
@@ -67,8 +69,11 @@ def train(
                                ("eval_freq", eval_freq, 1), ("eval_episodes", eval_episodes, 1)):
         if value is not None and not (isinstance(value, int) and not isinstance(value, bool) and value >= least):
             raise ValueError(f"{name} must be an integer >= {least}, got {value!r}")
-    torch.set_num_threads(1)
     out = Path(out)
+    if (out / "model.zip").exists() and not overwrite:
+        raise ValueError(f"--out {out} holds a model already ({out / 'model.zip'}); give --overwrite "
+                         "(overwrite=True) to train over it, or another --out")
+    torch.set_num_threads(1)
     out.mkdir(parents=True, exist_ok=True)
     conf = conf if conf is not None else conf_file(algo)
     params = {**read_hyperparams(conf, env_id), **(hyperparams or {})}
@@ -136,7 +141,7 @@ def train(
 
 
 def main(argv: list[str] | None = None) -> Path:
-    parser = argparse.ArgumentParser(prog="train_agent.py", description=__doc__.splitlines()[0])
+    parser = ArgumentParser(prog="train_agent.py", description=__doc__.splitlines()[0])
     parser.add_argument("--algo", default="ppo", choices=ALGOS)
     parser.add_argument("--env", default=ENV_ID, choices=sorted(i for i in gym.registry if i.startswith("NicoShake")))
     parser.add_argument("--timesteps", type=int, default=None, help="default: n_timesteps of the hyperparams")
@@ -154,6 +159,7 @@ def main(argv: list[str] | None = None) -> Path:
     parser.add_argument("--hyperparams", nargs="*", default=[], metavar="KEY=VALUE",
                         help="override hyperparams/<algo>.yml, e.g. n_steps=512 normalize=True")
     parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--overwrite", action="store_true", help="train over a model.zip already in --out")
     parser.add_argument("--no-benchmark-meanwhile", action="store_true",
                         help="do not record the plan's benchmark data on the idle core while training on the agent's")
     args = parser.parse_args(argv)
@@ -161,5 +167,5 @@ def main(argv: list[str] | None = None) -> Path:
                  backend=args.backend,
                  dataset=args.dataset, data_root=args.data_root, conf=args.conf_file, out=args.out,
                  env_kwargs=parse_pairs(args.env_kwargs), hyperparams=parse_pairs(args.hyperparams),
-                 eval_freq=args.eval_freq, progress_bar=not args.no_progress,
+                 eval_freq=args.eval_freq, progress_bar=not args.no_progress, overwrite=args.overwrite,
                  benchmark_meanwhile=not args.no_benchmark_meanwhile)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import ast
 import importlib
 import inspect
+import math
+import re
 from pathlib import Path
 
 import yaml
@@ -37,16 +39,50 @@ def read_hyperparams(path: str | Path | None, env_id: str = ENV_ID) -> dict:
     """The ``env_id`` entry of an rl-zoo3 yml file; none for None."""
     if path is None:
         return {}
-    entries = yaml.safe_load(Path(path).read_text()) or {}
+    try:
+        entries = yaml.safe_load(Path(path).read_text()) or {}
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
+        line = f", line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or type(exc).__name__
+        raise ValueError(f"{path}{line}: not valid YAML ({problem})") from None
+    if not isinstance(entries, dict):
+        raise ValueError(f"{path} must map env ids to their hyperparameters, not be a {type(entries).__name__}")
     if env_id not in entries:
         raise ValueError(f"{path} has no {env_id!r} entry (it holds {list(entries)})")
-    return dict(entries[env_id])
+    params = entries[env_id]
+    if not isinstance(params, dict):
+        raise ValueError(f"{path}: entry {env_id!r} must map hyperparameters to values, not be a "
+                         f"{type(params).__name__} ({params!r})")
+    where = f"{path}, {env_id}"
+    for key in ("n_envs", "n_timesteps"):
+        if key in params:
+            _count(params[key], where, key)
+    for key, value in params.items():
+        _schedule(value, where, key)  # a bad lin_ schedule fails here, naming the file
+    return dict(params)
 
 
-def _schedule(value):
+def _count(value, where: str, key: str) -> int:
+    """An integer >= 1 (``1e5`` and ``!!float 1e5`` too), else a ValueError naming ``key``."""
+    try:
+        number = float(value) if not isinstance(value, bool) else math.nan
+    except (TypeError, ValueError):
+        number = math.nan
+    if not (math.isfinite(number) and number >= 1 and number == int(number)):
+        raise ValueError(f"{where}: key {key!r} must be an integer >= 1, got {value!r}")
+    return int(number)
+
+
+def _schedule(value, where: str = "hyperparameters", key: str = "learning_rate"):
     """rl-zoo3's ``lin_3e-4``: a linear schedule from 3e-4 to 0."""
     if isinstance(value, str) and value.startswith("lin_"):
-        start = float(value[4:])
+        try:
+            start = float(value[4:])
+        except ValueError:
+            start = math.nan
+        if not math.isfinite(start):
+            raise ValueError(f"{where}: key {key!r}: {value!r} is not a linear schedule lin_<number> (lin_3e-4)")
         return lambda progress: progress * start
     return value
 
@@ -103,7 +139,7 @@ def algo_kwargs(algo: str, params: dict, where: str = "hyperparameters") -> dict
     accepted = set(inspect.signature(algo_class(algo)).parameters) - {"policy", "env", "seed"}
     if unknown := sorted(set(params) - accepted - set(ZOO_KEYS)):
         raise ValueError(f"hyperparameters {unknown} are not arguments of {algo} (nor rl-zoo3's {list(ZOO_KEYS)})")
-    kwargs = {k: _schedule(v) for k, v in params.items() if k in accepted}
+    kwargs = {k: _schedule(v, where, k) for k, v in params.items() if k in accepted}
     if "policy_kwargs" in kwargs:
         kwargs["policy_kwargs"] = parse_expression(kwargs["policy_kwargs"], where, "policy_kwargs")
         if not isinstance(kwargs["policy_kwargs"], dict):
@@ -130,8 +166,16 @@ def env_wrapper(params: dict, where: str = "hyperparameters"):
         return None
     wrappers = []
     for entry in entries if isinstance(entries, list) else [entries]:
+        if isinstance(entry, dict) and len(entry) != 1:
+            raise ValueError(f"{where}: env_wrapper {entry!r}: each wrapper is a name or {{name: kwargs}}")
         name, kwargs = next(iter(entry.items())) if isinstance(entry, dict) else (entry, {})
-        wrappers.append((_wrapper_class(str(name), where), kwargs or {}))
+        kwargs = kwargs or {}
+        if not isinstance(kwargs, dict):
+            raise ValueError(f"{where}: env_wrapper {name!r}: its arguments must be a mapping, got {kwargs!r}")
+        if writes := [k for k in kwargs if _WRITES.search(str(k))]:
+            raise ValueError(f"{where}: env_wrapper {name!r}: keys {writes} name files or folders; hyperparameter "
+                             "files may not name files to write")
+        wrappers.append((_wrapper_class(str(name), where), kwargs))
 
     def wrap(env):
         for cls, kwargs in wrappers:
@@ -139,6 +183,9 @@ def env_wrapper(params: dict, where: str = "hyperparameters"):
         return env
 
     return wrap
+
+
+_WRITES = re.compile(r"file|path|folder|dir", re.IGNORECASE)  # wrapper arguments that would name files to write
 
 
 def _wrapper_class(name: str, where: str) -> type:

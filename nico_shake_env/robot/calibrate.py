@@ -12,14 +12,14 @@ from __future__ import annotations
 import argparse
 import json
 
-from ..cli import refuses_bad_input
+from ..cli import ArgumentParser, refuses_bad_input
 from .arm import SafeArm, open_robot
 from .config import RobotConfig
 
 
 @refuses_bad_input
 def main(argv: list[str] | None = None) -> None:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--config", help="NICO config JSON (default: the shipped one)")
     p.add_argument("--port", help="Dynamixel serial port (default: the config's, 'auto')")
     p.add_argument("--dummy-io", action="store_true", help="pypot's dummy controller (to try the tool)")
