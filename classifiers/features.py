@@ -73,6 +73,18 @@ class FeatureSettings:
             raise ValueError(f"FeatureSettings needs 0 < hop_s <= window_s, got {self.hop_s}, {self.window_s}")
         if not 1 <= self.n_mfcc <= self.n_mels:
             raise ValueError(f"FeatureSettings needs 1 <= n_mfcc <= n_mels, got {self.n_mfcc}, {self.n_mels}")
+        nyquist = self.sample_rate / 2
+        if not (isinstance(self.sample_rate, int) and not isinstance(self.sample_rate, bool) and self.sample_rate > 0
+                and isinstance(self.n_mfcc, int) and isinstance(self.n_mels, int)):
+            raise ValueError(f"FeatureSettings needs integer sample_rate > 0, n_mfcc and n_mels, got "
+                             f"{self.sample_rate!r}, {self.n_mfcc!r}, {self.n_mels!r}")
+        if not 0 <= self.fmin < (nyquist if self.fmax is None else min(self.fmax, nyquist)):
+            raise ValueError(f"FeatureSettings needs 0 <= fmin < fmax <= sample_rate / 2, got fmin {self.fmin}, "
+                             f"fmax {self.fmax}")
+        if self.top_db is not None and not self.top_db > 0:
+            raise ValueError(f"FeatureSettings needs top_db > 0 or None, got {self.top_db}")
+        if self.window_s > 0.5:  # a window longer than most of a 625 ms clip
+            raise ValueError(f"FeatureSettings needs window_s <= 0.5 s, got {self.window_s}")
 
     @property
     def n_fft(self) -> int:

@@ -270,7 +270,9 @@ def test_binary_or_wrong_metadata_is_named(small, tmp_path, name, content, messa
 
 
 @pytest.mark.parametrize(("field", "value"), [("weight_g", "inf"), ("weight_g", "-3"), ("n_samples", "0"),
-                                              ("noise_gain", "1.5"), ("clip_id", "../x"), ("sha256", "abc")])
+                                              ("noise_gain", "1.5"), ("clip_id", "../x"), ("sha256", "abc"),
+                                              ("weight_g", "nan"), ("capsule_id", "rice-1\x00"),
+                                              ("group", "rice-1/h0\x07")])
 def test_impossible_values_are_refused_naming_row_and_field(small, tmp_path, field, value):
     root = _copy(small, tmp_path)
     rows = _rows(root)

@@ -402,3 +402,31 @@ def test_training_over_a_model_needs_overwrite(tmp_path, refused):
     assert (tmp_path / "agent" / "model.zip").read_bytes() == b"keep"
     with pytest.raises(FileNotFoundError, match="no dataset in"):  # with --overwrite it goes on, to the missing data
         main([*argv, "--overwrite"])
+
+
+@pytest.mark.parametrize(("change", "message"), [({"fmin": 30_000.0}, "0 <= fmin < fmax"),
+                                                 ({"top_db": -5.0}, "top_db > 0"),
+                                                 ({"window_s": 100.0, "hop_s": 0.015}, "window_s <= 0.5")])
+def test_feature_settings_no_front_end_can_have_are_refused(change, message):
+    from dataclasses import asdict
+
+    from classifiers import FeatureSettings
+
+    with pytest.raises(ValueError, match=message):
+        FeatureSettings.from_dict({**asdict(FeatureSettings()), **change})
+
+
+def test_a_core_whose_belief_is_not_finite_is_refused_at_its_first_belief():
+    import gymnasium as gym
+    import torch
+
+    from classifiers import SensingCore
+
+    core = SensingCore.load_default()
+    with torch.no_grad():
+        for tensor in core.model.state_dict().values():
+            tensor.fill_(float("nan")) if tensor.is_floating_point() else None
+    env = gym.make("NicoShake-v1", sensing=core)
+    with pytest.raises(ValueError, match="the sensing core gave an impossible belief"):
+        env.reset(seed=0)
+    env.close()

@@ -195,6 +195,8 @@ class ClipRow:
                     raise ValueError(text)
                 if f.type == "float":
                     values[f.name] = float(text) if text else math.nan
+                    if text and not math.isfinite(values[f.name]):  # "nan" or "inf" written out: unknown is empty
+                        raise ValueError(text)
                 elif f.type == "int":
                     values[f.name] = int(text)
                 else:
@@ -203,6 +205,8 @@ class ClipRow:
                 raise DatasetError(f"{where}: field {f.name!r} is not a valid {f.type}: {text!r}") from None
             if f.type == "str" and f.name not in _OPTIONAL_TEXT and not text:
                 raise DatasetError(f"{where}: field {f.name!r} is empty")
+            if not text.isprintable():
+                raise DatasetError(f"{where}: field {f.name!r} holds control characters: {text!r}")
         row = cls(**values)
         row.check(where=where)
         return row

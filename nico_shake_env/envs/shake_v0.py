@@ -228,7 +228,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
         low, high = self.noise_range
         self._noise_gain = float(self.np_random.uniform(low, high)) if high > low else low
         self.backend.load(capsule_id, rng=self.np_random, noise_gain=self._noise_gain, handover=options.get("handover"))
-        self._belief = self.sensing.reset()
+        self._belief = _sound(self.sensing.reset())
         self._shakes = 0
         self._shakes_by_movement = dict.fromkeys(self.movements, 0)
         self._seconds = 0.0
@@ -286,9 +286,9 @@ class NicoShakeEnv(gym.Env, EzPickle):
                 clip = rec.clip_ids[i]
                 if clip not in self._encoded:
                     self._encoded[clip] = self.sensing.encode(rec.shake(i), rec.sample_rate)
-                self._belief = self.sensing.update_encoded(self._encoded[clip])
+                self._belief = _sound(self.sensing.update_encoded(self._encoded[clip]))
             else:
-                self._belief = self.sensing.update(rec.shake(i), rec.sample_rate)
+                self._belief = _sound(self.sensing.update(rec.shake(i), rec.sample_rate))
         self._shakes += command.count
         self._shakes_by_movement[(command.angle_deg, command.frequency_hz)] += command.count
         self._seconds += command.duration_s
@@ -486,3 +486,14 @@ def _check_catalogued(dataset) -> None:
         if not (math.isfinite(weight) and abs(weight - capsule.weight_g) <= 1e-6 * capsule.weight_g):
             raise DatasetError(f"{dataset.where(i)}: weight_g {weight!r} is not that of capsule {capsule.id!r} "
                                f"({capsule.weight_g!r} g)")
+
+
+def _sound(belief):
+    """``belief``, refused where the sensing core gave what no belief can be (a damaged or crafted checkpoint):
+    probabilities that are not finite, a weight that is not finite, a negative or non-finite uncertainty."""
+    if not (np.isfinite(belief.probs).all() and math.isfinite(belief.weight_g) and math.isfinite(belief.weight_std_g)
+            and belief.weight_std_g >= 0):
+        raise ValueError(f"the sensing core gave an impossible belief (probabilities {belief.probs}, weight "
+                         f"{belief.weight_g} +- {belief.weight_std_g} g): its checkpoint's norm, scale or heads are "
+                         "damaged; load another core (sensing=...)")
+    return belief
