@@ -430,3 +430,12 @@ def test_a_core_whose_belief_is_not_finite_is_refused_at_its_first_belief():
     with pytest.raises(ValueError, match="the sensing core gave an impossible belief"):
         env.reset(seed=0)
     env.close()
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [({"seed": "abc"}, "argument 'seed' must be None or an integer >= 0"),
+                                                 ({"ego_noise": "no"}, "argument 'ego_noise' must be True or False")])
+def test_backend_arguments_of_the_wrong_type_are_named(kwargs, message):
+    import gymnasium as gym
+
+    with pytest.raises(ValueError, match=message):
+        gym.make("NicoShake-v1", backend_kwargs=kwargs)

@@ -7,6 +7,7 @@ The simulator and the robot are imported when asked for: the simulator brings Mu
 from __future__ import annotations
 
 import inspect
+import math
 
 from .base import Backend
 from .replay import ReplayBackend
@@ -36,7 +37,26 @@ def make_backend(name: str, **kwargs) -> Backend:
     accepted = set(inspect.signature(cls).parameters)
     if unknown := sorted(set(kwargs) - accepted):
         raise ValueError(f"backend {name!r} takes no argument {unknown}; it takes {sorted(accepted)}")
+    for key, value in kwargs.items():
+        if key in _PLAIN and not _PLAIN[key][0](value):
+            raise ValueError(f"backend {name!r}: argument {key!r} must be {_PLAIN[key][1]}, got {value!r}")
     return cls(**kwargs)
+
+
+def _number(value) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+# the backends' plain arguments a user passes through backend_kwargs: (check, what it must be)
+_PLAIN = {
+    "seed": (lambda v: v is None or (isinstance(v, int) and not isinstance(v, bool) and v >= 0),
+             "None or an integer >= 0"),
+    "max_angle_deg": (lambda v: _number(v) and 0 <= v <= 90, "a number of degrees within 0-90"),
+    "max_frequency_ratio": (lambda v: _number(v) and v >= 1, "a number >= 1"),
+    "ego_noise": (lambda v: isinstance(v, bool), "True or False"),
+    "background": (lambda v: isinstance(v, bool), "True or False"),
+    "dummy_io": (lambda v: isinstance(v, bool), "True or False"),
+}
 
 
 def __getattr__(name: str):
