@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import functools
 import json
+import numbers
 import re
 import sys
 from collections.abc import Callable
@@ -33,10 +34,11 @@ class ArgumentParser(argparse.ArgumentParser):
 
 
 def at_least(option: str, value: int, minimum: int = 1) -> int:
-    """An integer option's ``value``, refused (naming ``option``) below ``minimum``."""
-    if value < minimum:
-        raise ValueError(f"{option} must be an integer >= {minimum}, got {value}")
-    return value
+    """An integer option's or argument's ``value`` (a numpy integer too, a bool not), refused (naming ``option``)
+    below ``minimum`` or when it is no integer."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
+        raise ValueError(f"{option} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
 
 
 def int_list(option: str, text: str, minimum: int = 1) -> list[int]:

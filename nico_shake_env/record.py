@@ -27,7 +27,7 @@ from tqdm import tqdm
 
 from .backends import make_backend
 from .capsules import CAPSULES, MATERIALS, get_capsule
-from .cli import ArgumentParser, refuses_bad_input
+from .cli import ArgumentParser, at_least, refuses_bad_input
 from .commands import DEFAULT_ANGLES_DEG, DEFAULT_FREQUENCIES_HZ, ShakeCommand
 from .dataset import DatasetWriter
 from .parallel import EXECUTORS, ordered_map
@@ -118,9 +118,8 @@ def record(
     global _BACKEND
     for name, value, least in (("shakes", shakes, 1), ("handovers", handovers, 1), ("seed", seed, 0),
                                ("workers", workers, 1)):
-        if not (value is None and name == "shakes") and not (
-                isinstance(value, int | np.integer) and not isinstance(value, bool) and value >= least):
-            raise ValueError(f"{name} must be an integer >= {least}, got {value!r}")
+        if value is not None or name != "shakes":
+            at_least(name, value, least)
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
     if backend == "nico" and (workers > 1 or executor != "local"):

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from gymnasium import spaces
 
-__all__ = ["ALGOS", "ACTIVATIONS", "LearnedPolicy", "ModelFileError", "SpacesMismatch", "algo_class",
+__all__ = ["ALGOS", "ACTIVATIONS", "LearnedPolicy", "ModelFileError", "SpacesMismatch", "algo_class", "model_config",
            "statistics_file"]
 
 ALGOS = ("ppo", "a2c", "dqn", "recurrent-ppo", "maskable-ppo")
@@ -85,7 +85,7 @@ class LearnedPolicy:
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"no model at {path}; train one with `python train_agent.py`")
-        config = _config(path.parent / "config.json")
+        config = model_config(path)
         self.name, self.path = name, path
         self.algo = algo or config.get("algo", "ppo")
         if trust:  # the SB3 way: the zip's pickles run
@@ -149,8 +149,9 @@ def _member(path: Path, name: str) -> bytes:
         raise ModelFileError(f"{path}: not a readable zip, truncated or not a model ({exc})") from None
 
 
-def _config(path: Path) -> dict:
-    """``train_agent.py``'s ``config.json`` beside a model (empty if there is none); an error names the file."""
+def model_config(model: str | Path) -> dict:
+    """``train_agent.py``'s ``config.json`` beside a model zip (empty if there is none); an error names the file."""
+    path = Path(model).parent / "config.json"
     if not path.is_file():
         return {}
     try:

@@ -22,12 +22,13 @@ Writes ``benchmark.json``, ``benchmark.md``, ``confusions.json`` (fitted on the 
 from __future__ import annotations
 
 import inspect
-import json
 from pathlib import Path
 
 import gymnasium as gym
 import torch
 from gymnasium.envs.registration import load_env_creator
+
+from policies.learned import model_config
 
 from .. import DEFAULT_ENV_ID
 from ..cli import ArgumentParser
@@ -43,16 +44,11 @@ __all__ = ["agent_env_kwargs", "main"]
 def agent_env_kwargs(model: Path | None) -> dict:
     """The env id and arguments the agent was trained with (its ``config.json``), except where its data came
     from: the benchmark plays every policy by the rules the agent learned."""
-    config = None if model is None else Path(model).parent / "config.json"
-    if config is None or not config.is_file():
+    if model is None:
         return {}
-    where = config
-    try:
-        config = json.loads(config.read_text())
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{where}: not JSON ({exc})") from None
-    if not isinstance(config, dict):
-        raise ValueError(f"{where}: must hold a JSON object, got a {type(config).__name__}")
+    config, where = model_config(model), Path(model).parent / "config.json"
+    if not config:
+        return {}
     kwargs = config.get("env_kwargs", {})
     if not isinstance(kwargs, dict):
         raise ValueError(f"{where}: field 'env_kwargs' must be a dict of the env's arguments, got {kwargs!r}")

@@ -9,7 +9,6 @@ live under a data root (default ``data/`` under the folder a job runs from)::
 
 from __future__ import annotations
 
-import json
 import multiprocessing
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -19,6 +18,7 @@ from pathlib import Path
 from .. import CAPSULES, SIM_VERSION
 from ..cli import ArgumentParser, at_least, refuses_bad_input
 from ..dataset import FORMAT_VERSION, recorded_sim_version
+from ..dataset.format import read_info
 
 __all__ = ["AGENT", "BENCHMARK", "DATA_ROOT", "DATASETS", "PlannedDataset", "SENSING_DATA_SEED", "ensure_dataset",
            "main", "recorded_meanwhile"]
@@ -140,7 +140,7 @@ def _stale(path: Path, planned: PlannedDataset) -> str | None:
     meta = path / "dataset.json"
     if not meta.is_file():
         return None
-    info = json.loads(meta.read_text())
+    info = read_info(meta)
     if info.get("format_version") != FORMAT_VERSION:  # its embeddings, too, predate their sidecars
         return f"in dataset format version {info.get('format_version')}, not {FORMAT_VERSION}"
     if (recorded := recorded_sim_version(info)) != SIM_VERSION:

@@ -21,7 +21,7 @@ import gymnasium as gym
 
 from policies.learned import ALGOS, algo_class
 
-from ..cli import ArgumentParser
+from ..cli import ArgumentParser, at_least
 from ..evaluation.plots import learning_curve
 from .callbacks import ShakeEvalCallback
 from .cli import parse_pairs
@@ -67,8 +67,8 @@ def train(
 
     for name, value, least in (("timesteps", timesteps, 1), ("n_envs", n_envs, 1), ("seed", seed, 0),
                                ("eval_freq", eval_freq, 1), ("eval_episodes", eval_episodes, 1)):
-        if value is not None and not (isinstance(value, int) and not isinstance(value, bool) and value >= least):
-            raise ValueError(f"{name} must be an integer >= {least}, got {value!r}")
+        if value is not None:
+            at_least(name, value, least)
     out = Path(out)
     if (out / "model.zip").exists() and not overwrite:
         raise ValueError(f"--out {out} holds a model already ({out / 'model.zip'}); give --overwrite "
