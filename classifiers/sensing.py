@@ -162,6 +162,14 @@ class SensingCore:
         self._shakes += 1
         return self._to_belief(*heads, self._shakes)
 
+    def alone(self, embedding: torch.Tensor) -> np.ndarray:
+        """The log-probabilities (C,) float64 the core gives one shake heard alone (from its initial state): that
+        shake's own evidence, which the streaming belief has mixed with the others'. Leaves the streaming state
+        as it is."""
+        _, (logits, _, _) = self._integrator.step(embedding.numpy(), None)
+        z = logits.astype(np.float64)
+        return z - z.max() - np.log(np.exp(z - z.max()).sum())
+
     def predict_offline(self, clips: list[np.ndarray], sample_rate: int = 48_000) -> Belief:
         """The belief after hearing ``clips`` in order, computed at once (does not touch the streaming state)."""
         if len(clips) == 0:

@@ -19,3 +19,4 @@ NicoShake-v1: &nicoshake
     cost_per_second: 0.05
 
 NicoShake-v0: *nicoshake
+NicoShakeHurried-v0: *nicoshake  # until tuned on its own validation data

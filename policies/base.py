@@ -14,7 +14,8 @@ COMMIT = 0  # the commit action of every NicoShake id
 
 
 class Policy(Protocol):
-    """``name`` labels results; ``kind`` is one of fixed, threshold, vote, fill-rules, infogain, random, learned."""
+    """``name`` labels results; ``kind`` is one of fixed, threshold, sprt, vote, rounds, fill-rules, condition-rules,
+    infogain, random, learned, oracle."""
 
     name: str
     kind: str

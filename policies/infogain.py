@@ -4,7 +4,8 @@ A confusion model per movement, ``P(core's one-shake prediction | true material)
 benchmark does not use, turns the core's belief into a forecast of what one more shake at each movement
 would say. Each step the policy takes the movement with the largest expected fall in the entropy of the
 belief, and commits instead when one-step value of information is below that shake's cost:
-``(1 + wrong_penalty) * (E[max p'] - max p) < cost_per_second / frequency``. The answer is always the core's.
+``(1 + wrong_penalty) * (E[max p'] - max p) < cost_per_second / frequency``, at the episode's cost
+(``info["cost_per_second"]``). The answer is always the core's.
 """
 
 from __future__ import annotations
@@ -54,7 +55,7 @@ class InfoGainPolicy:
 
     Parameters
     ----------
-    env : the env it plays (its grid, ``cost_per_second`` and ``wrong_penalty``).
+    env : the env it plays (its grid and ``wrong_penalty``).
     confusions : {(angle_deg, frequency_hz): (K, K) array}, rows the true material, columns the prediction.
     """
 
@@ -66,15 +67,15 @@ class InfoGainPolicy:
         self.moves = sorted(confusions)
         self._actions = [action_of(env, ShakeCommand(*m, 1)) for m in self.moves]
         self._models = np.stack([np.asarray(confusions[m], dtype=float) for m in self.moves])  # (M, K, K)
-        self._costs = np.array([inner.cost_per_second / f for _, f in self.moves])  # one shake of each
+        self._seconds = np.array([1.0 / f for _, f in self.moves])  # one shake of each
         self._gain_weight = 1.0 + inner.wrong_penalty
 
     def reset(self) -> None:
         pass
 
-    def choose(self, probs: np.ndarray) -> tuple[int, float, float]:
-        """For belief ``probs`` (K,): (index of the best movement, its expected entropy fall, its value of
-        information in reward units minus its cost)."""
+    def choose(self, probs: np.ndarray, cost_per_second: float) -> tuple[int, float, float]:
+        """For belief ``probs`` (K,) at ``cost_per_second``: (index of the best movement, its expected entropy fall,
+        its value of information in reward units minus its cost)."""
         joint = probs[None, :, None] * self._models  # (M, K true, K predicted)
         predictive = joint.sum(axis=1)  # (M, K): P(next prediction)
         posterior = joint / np.maximum(predictive[:, None, :], 1e-300)  # (M, K true | predicted)
@@ -82,10 +83,10 @@ class InfoGainPolicy:
         gain = _entropy(probs) - expected_entropy
         best = int(np.argmax(gain))
         rise = np.sum(predictive[best] * posterior[best].max(axis=0)) - probs.max()
-        return best, float(gain[best]), float(self._gain_weight * rise - self._costs[best])
+        return best, float(gain[best]), float(self._gain_weight * rise - cost_per_second * self._seconds[best])
 
     def act(self, obs: np.ndarray, info: dict) -> int:
-        best, _, net_value = self.choose(np.asarray(info["probs"], dtype=float))
+        best, _, net_value = self.choose(np.asarray(info["probs"], dtype=float), info["cost_per_second"])
         return self._actions[best] if net_value > 0 else COMMIT
 
     # ---- saving what was fitted --------------------------------------------------------------------------

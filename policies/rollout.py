@@ -11,10 +11,11 @@ from .base import COMMIT, Policy, action_of
 
 __all__ = ["ROBOT_KNOWS", "Episode", "robot_view", "rollout", "rollout_one_movement", "schedule"]
 
-# what the robot knows of an episode: the belief and its predictions, its own shaking so far and what that cost; the
+# what the robot knows of an episode: the belief and its predictions, the last shake's own evidence, its own shaking
+# so far and what that cost; the
 # true material, capsule, weight, hand-over and noise go only to oracles and to the scorer
-ROBOT_KNOWS = ("shakes", "seconds", "probs", "predicted_material", "predicted_weight_g", "weight_std_g",
-               "shakes_clipped", "reward_shake")
+ROBOT_KNOWS = ("shakes", "seconds", "cost_per_second", "probs", "predicted_material", "predicted_weight_g",
+               "weight_std_g", "shake_log_probs", "shakes_clipped", "reward_shake")
 
 
 @dataclass(frozen=True)
@@ -33,6 +34,7 @@ class Episode:
     seconds: float
     ret: float
     commands: tuple  # (angle_deg, frequency_hz, count) of every shaking step
+    cost_per_second: float  # the episode's
 
 
 def schedule(capsules: Sequence[str], episodes_per_handover: int, *, seed: int = 0,
@@ -81,7 +83,7 @@ def rollout(policy: Policy, env, plan: Sequence[tuple[str, int | None, int]]) ->
             done = terminated or truncated
         out.append(Episode(capsule, info["handover"], seed, info["material"], info["predicted_material"],
                            bool(info.get("is_success")), info["weight_g"], info["predicted_weight_g"], info["shakes"],
-                           info["seconds"], ret, tuple(commands)))
+                           info["seconds"], ret, tuple(commands), info["cost_per_second"]))
     return out
 
 
@@ -127,5 +129,6 @@ def rollout_one_movement(policies: Sequence[Policy], env, plan: Sequence[tuple[s
                                             info["predicted_material"], info["predicted_material"] == info["material"],
                                             info["weight_g"], info["predicted_weight_g"], info["shakes"],
                                             info["seconds"], ret,
-                                            ((command.angle_deg, command.frequency_hz, command.count),) * n))
+                                            ((command.angle_deg, command.frequency_hz, command.count),) * n,
+                                            info["cost_per_second"]))
     return out

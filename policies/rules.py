@@ -1,5 +1,5 @@
-"""Hand-written shaking policies: fixed shaking, a belief threshold, NICO's vote rule, a rule per fill heard, and
-random."""
+"""Hand-written shaking policies: fixed shaking, a belief threshold, a sequential probability ratio stop, NICO's vote
+rule and its rounds rule on the robot, a rule per fill heard, a rule per condition, and random."""
 
 from __future__ import annotations
 
@@ -11,7 +11,8 @@ from nico_shake_env import ShakeCommand
 
 from .base import COMMIT, action_of
 
-__all__ = ["PAPER_COMMAND", "FillRulePolicy", "FixedPolicy", "RandomPolicy", "ThresholdPolicy", "VotePolicy"]
+__all__ = ["PAPER_COMMAND", "ConditionRulePolicy", "FillRulePolicy", "FixedPolicy", "RandomPolicy", "RoundsPolicy",
+           "SprtPolicy", "ThresholdPolicy", "VotePolicy"]
 
 PAPER_COMMAND = ShakeCommand(0.0, 1.0, 1)  # the paper's movement: wrist at 0 degrees, about 1 Hz
 
@@ -52,6 +53,49 @@ class ThresholdPolicy(_OneCommand):
 
     def act(self, obs: np.ndarray, info: dict) -> int:
         return COMMIT if info["shakes"] > 0 and float(np.max(info["probs"])) >= self.tau else self._action
+
+
+class SprtPolicy(_OneCommand):
+    """A sequential probability ratio stop (Wald 1945; SPRT-TANDEM, Ebihara et al. 2021): shake until the log
+    ratio of the belief's top two materials, ``log(p1 / p2)``, reaches ``log_ratio``, then commit."""
+
+    kind = "sprt"
+
+    def __init__(self, env, log_ratio: float, command: ShakeCommand = PAPER_COMMAND) -> None:
+        super().__init__(env, command, f"sprt-{log_ratio:g}")
+        self.log_ratio = log_ratio
+
+    def act(self, obs: np.ndarray, info: dict) -> int:
+        if info["shakes"] == 0:
+            return self._action
+        second, first = np.sort(np.asarray(info["probs"], dtype=float))[-2:]
+        return COMMIT if np.log(max(first, 1e-300)) - np.log(max(second, 1e-300)) >= self.log_ratio else self._action
+
+
+class RoundsPolicy(_OneCommand):
+    """NICO's rule on the robot: rounds of ``size`` shakes; after a round, commit if its shakes heard alone all name
+    one material (``info["shake_log_probs"]``) or the belief's top material is at least ``ratio`` times as likely as
+    the second; else another round."""
+
+    kind = "rounds"
+
+    def __init__(self, env, size: int = 3, ratio: float = 50.0, command: ShakeCommand = PAPER_COMMAND) -> None:
+        super().__init__(env, command, f"rounds-{size}x{ratio:g}")
+        self.size, self.ratio = size, ratio
+        self.reset()
+
+    def reset(self) -> None:
+        self._alone: list[int] = []
+
+    def act(self, obs: np.ndarray, info: dict) -> int:
+        if info["shakes"] > len(self._alone):
+            self._alone.append(int(np.argmax(info["shake_log_probs"])))
+        n = len(self._alone)
+        if n == 0 or n % self.size:
+            return self._action
+        second, first = np.sort(np.asarray(info["probs"], dtype=float))[-2:]
+        agree = len(set(self._alone[-self.size:])) == 1
+        return COMMIT if agree or first >= self.ratio * second else self._action
 
 
 class VotePolicy(_OneCommand):
@@ -102,6 +146,30 @@ class FillRulePolicy:
             return self.opening.act(obs, info)
         if self._rule is None:
             self._rule = self.by_material.get(info["predicted_material"], self.opening)
+        return self._rule.act(obs, info)
+
+
+class ConditionRulePolicy:
+    """A rule per observed condition: the episode's ``info[key]`` (its cost per second, say) falls in one of the
+    bins that ``edges`` (increasing, the bins' inner bounds) cut, and the episode is played by that bin's rule of
+    ``rules`` (policies of the same env, one per bin), chosen when the condition is first seen."""
+
+    kind = "condition-rules"
+
+    def __init__(self, key: str, edges, rules: list, name: str | None = None) -> None:
+        if len(rules) != len(edges) + 1:
+            raise ValueError(f"{len(edges)} inner bin edges cut {len(edges) + 1} bins, not {len(rules)}")
+        self.key, self.edges, self.rules = key, np.asarray(edges, dtype=float), list(rules)
+        self.name = name or f"{key}-rules-{len(rules)}"
+        self.reset()
+
+    def reset(self) -> None:
+        self._rule = None
+
+    def act(self, obs: np.ndarray, info: dict) -> int:
+        if self._rule is None:
+            self._rule = self.rules[int(np.searchsorted(self.edges, info[self.key], side="right"))]
+            self._rule.reset()
         return self._rule.act(obs, info)
 
 

@@ -1,4 +1,5 @@
-"""NicoShake-v1 and -v0 as Gymnasium and Stable-Baselines3 expect them, on every backend that runs here."""
+"""NicoShake-v1, -v0 and NicoShakeHurried-v0 as Gymnasium and Stable-Baselines3 expect them, on every backend that runs
+here."""
 
 import pickle
 import warnings
@@ -43,7 +44,8 @@ def _strict(fn, *args, allowed=ALLOWED, **kwargs):
 
 
 @pytest.mark.parametrize(("backend", "env_id"), [("sim", "NicoShake-v1"), ("replay", "NicoShake-v1"),
-                                                 ("replay", "NicoShake-v0")])
+                                                 ("replay", "NicoShake-v0"), ("sim", "NicoShakeHurried-v0"),
+                                                 ("replay", "NicoShakeHurried-v0")])
 def test_env_checkers_pass(backend, env_id, dataset):
     env = _make(backend, dataset, env_id)
     _strict(gym_check_env, env.unwrapped, skip_render_check=True)
@@ -137,6 +139,38 @@ def test_v1_observes_the_belief_entropy_and_the_shakes_per_movement(dataset):
     assert obs[16] < 1.0
     v0 = _make("replay", dataset, "NicoShake-v0")
     assert np.array_equal(v0.reset(seed=0)[0], env.reset(seed=0)[0][:16])
+
+
+def test_hurried_draws_each_episodes_cost_from_its_seed_and_observes_it_with_the_last_shakes_evidence(dataset):
+    env = _make("replay", dataset, "NicoShakeHurried-v0")
+    inner = env.unwrapped
+    n = 17 + len(inner.movements)
+    assert env.observation_space.shape == (n + 2 + 10,)
+    costs = [env.reset(seed=s)[1]["cost_per_second"] for s in range(200)]
+    assert min(costs) >= 0.05 / 10 ** 0.5 and max(costs) <= 0.05 * 10 ** 0.5
+    assert min(costs) < 0.02 and max(costs) > 0.12  # spread over the decade, not fixed
+    assert env.reset(seed=7)[1]["cost_per_second"] == env.reset(seed=7)[1]["cost_per_second"]
+    order = np.argsort(costs[:20])
+    observed = [env.reset(seed=int(s))[0][n + 1] for s in order]
+    assert np.all(np.diff(observed) > 0)  # the cost is observed, on a scale that keeps its order
+    obs, info = env.reset(seed=3)
+    v1 = _make("replay", dataset)
+    assert np.array_equal(obs[:n], v1.reset(seed=3)[0])  # NicoShake-v1's observation, then the condition
+    assert np.allclose(obs[n + 2:], obs[n + 2])  # no shake heard yet: no evidence
+    shake = 1 + inner.commands.index(ShakeCommand(0.0, 1.0, 1))
+    obs, reward, *_, info = env.step(shake)
+    assert reward == pytest.approx(-info["cost_per_second"] * 1.0)  # one shake of 1 s at the episode's cost
+    alone = info["shake_log_probs"]
+    assert alone.shape == (10,) and np.exp(alone).sum() == pytest.approx(1.0)
+    assert obs[n + 2 + int(np.argmax(alone))] == obs[n + 2:].max()
+    # one shake heard alone is what the belief says after one shake
+    assert np.allclose(np.exp(alone), info["probs"], atol=1e-5)
+    obs, _, _, _, info = env.step(shake)
+    assert not np.allclose(np.exp(info["shake_log_probs"]), info["probs"], atol=1e-3)  # two shakes: they differ
+    with pytest.raises(ValueError, match="cost_spread"):
+        _make("replay", dataset, "NicoShakeHurried-v0", cost_spread=-1)
+    env.close()
+    v1.close()
 
 
 def test_bad_input(dataset):

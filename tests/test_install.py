@@ -63,6 +63,15 @@ env = gym.make("NicoShake-v1", noise_gain=0.1)
 obs, info = env.reset(seed=0)
 obs, reward, terminated, truncated, info = env.step(1)
 env.close()
+for env_id in ("NicoShake-v1", "NicoShakeHurried-v0"):  # with no arguments: the simulator
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    env.close()
+env = gym.make("NicoShakeHurried-v0", backend="replay")  # the quiet task's canonical data, from the wheel
+env.reset(seed=0)
+*_, info = env.step(1)
+assert 0.01 < info["cost_per_second"] < 0.2, info
+env.close()
 env = gym.make("NicoShake-v1", backend="replay")  # the canonical agent-train data, from the wheel
 env.reset(seed=0)
 *_, info = env.step(1)

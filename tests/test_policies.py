@@ -8,19 +8,22 @@ import pytest
 
 import nico_shake_env  # noqa: F401
 from nico_shake_env import MATERIALS, ShakeCommand
-from nico_shake_env.evaluation.analyses import fill_oracle, movement_headroom, paired
-from nico_shake_env.evaluation.baselines import THRESHOLDS
+from nico_shake_env.evaluation.analyses import choose_bins, fill_oracle, movement_headroom, paired
+from nico_shake_env.evaluation.baselines import LOG_RATIOS, THRESHOLDS
 from nico_shake_env.evaluation.benchmark import main as evaluate_main
 from nico_shake_env.jobs.train import main as train_main
 from nico_shake_env.record import record
 from nico_shake_env.stats import group_bootstrap, iqm, paired_bootstrap, seed_summary, seeds_and_grasps_bootstrap
 from policies import (
+    ConditionRulePolicy,
     Episode,
     FillRulePolicy,
     FixedPolicy,
     InfoGainPolicy,
     LearnedPolicy,
     RandomPolicy,
+    RoundsPolicy,
+    SprtPolicy,
     ThresholdPolicy,
     VotePolicy,
     rollout,
@@ -87,14 +90,14 @@ def test_information_gain_shakes_where_the_model_tells_most_and_stops_when_sure(
     policy = InfoGainPolicy(env, {(0.0, 1.0): mute, (90.0, 0.75): telling})
     torn = np.zeros(k)
     torn[[coins, sand]] = 0.5
-    best, gain, value = policy.choose(torn)
+    best, gain, value = policy.choose(torn, 0.05)
     assert policy.moves[best] == (90.0, 0.75) and gain > 0.5 and value > 0
-    assert policy.act(None, {"probs": torn}) == 1 + env.unwrapped.commands.index(ShakeCommand(90.0, 0.75, 1))
+    assert policy.act(None, {"probs": torn, "cost_per_second": 0.05}) == 1 + env.unwrapped.commands.index(
+        ShakeCommand(90.0, 0.75, 1))
     sure = np.zeros(k)
     sure[coins] = 1.0
-    assert policy.act(None, {"probs": sure}) == 0  # nothing left to learn: commit
-    costly = InfoGainPolicy(_env(dataset, cost_per_second=5.0), {(0.0, 1.0): mute, (90.0, 0.75): telling})
-    assert costly.act(None, {"probs": torn}) == 0  # the answer is worth less than the shake
+    assert policy.act(None, {"probs": sure, "cost_per_second": 0.05}) == 0  # nothing left to learn: commit
+    assert policy.act(None, {"probs": torn, "cost_per_second": 5.0}) == 0  # the answer is worth less than the shake
 
 
 def test_paired_bootstrap_recovers_a_known_difference():
@@ -156,7 +159,7 @@ def test_movement_headroom_is_the_gap_to_shaking_each_material_at_its_own_best_m
 
 def test_the_fill_oracle_plays_each_material_with_the_rule_chosen_for_it_on_the_agents_data():
     def episodes(returns):  # one episode each of coins-1 and sand-1, with these returns
-        return [Episode(f"{m}-1", 0, 0, m, m, True, 1.0, 1.0, 1, 1.0, r, ())
+        return [Episode(f"{m}-1", 0, 0, m, m, True, 1.0, 1.0, 1, 1.0, r, (), 0.05)
                 for m, r in zip(("coins", "sand"), returns, strict=True)]
 
     runs = {"a": episodes([0.9, 0.1]), "b": episodes([0.5, 0.7]), "learned": episodes([0.8, 0.6]),
@@ -191,9 +194,82 @@ def test_the_rule_per_fill_opens_with_one_rule_then_keeps_to_the_rule_of_the_fil
     assert [policy.act(None, i) for i in ({"shakes": 0}, {"shakes": 1, "predicted_material": "rice"})] == [5, 0]
 
 
+def test_the_ratio_stop_and_nicos_rounds_commit_on_the_evidence_they_are_given(dataset):
+    env = _env(dataset)
+    sprt, rounds = SprtPolicy(env, np.log(4.0)), RoundsPolicy(env)
+    shake = sprt._action
+    assert sprt.name == "sprt-1.38629@0deg-1Hz" and rounds.name == "rounds-3x50@0deg-1Hz"
+    k = len(MATERIALS)
+    p = np.full(k, 0.1 / (k - 2))
+    p[:2] = [0.6, 0.3]  # top twice the second: log ratio 0.69
+    assert sprt.act(None, {"shakes": 0, "probs": p}) == shake
+    assert sprt.act(None, {"shakes": 1, "probs": p}) == shake
+    p[:2] = [0.8, 0.1]  # eight times
+    assert sprt.act(None, {"shakes": 1, "probs": p}) == 0
+
+    def heard(n, named, top=0.5, second=0.4):  # the info after shake n, which heard alone names material `named`
+        alone = np.full(k, -10.0)
+        alone[named] = -0.01
+        probs = np.full(k, (1 - top - second) / (k - 2))
+        probs[:2] = [top, second]
+        return {"shakes": n, "probs": probs, "shake_log_probs": alone}
+
+    rounds.reset()  # a round's shakes disagree and the belief is torn: another round; then they agree: commit
+    assert [rounds.act(None, heard(n, m)) for n, m in enumerate((0, 0, 1, 2, 2, 2))] == [shake] * 6
+    assert rounds.act(None, heard(6, 2)) == 0
+    rounds.reset()  # they disagree but the belief's top is 50 times its second
+    assert [rounds.act(None, heard(n, n, top=0.98, second=0.0196)) for n in range(3)] == [shake] * 3
+    assert rounds.act(None, heard(3, 0, top=0.98, second=0.0196)) == 0
+
+
+def test_the_rule_per_condition_plays_the_rule_of_the_episodes_bin():
+    class Rule:
+        def __init__(self, action):
+            self.action = action
+
+        def reset(self):
+            pass
+
+        def act(self, obs, info):
+            return self.action
+
+    policy = ConditionRulePolicy("cost_per_second", [0.03, 0.08], [Rule(1), Rule(2), Rule(3)])
+    assert policy.name == "cost_per_second-rules-3"
+    for cost, action in ((0.01, 1), (0.03, 2), (0.05, 2), (0.1, 3)):
+        policy.reset()
+        assert policy.act(None, {"cost_per_second": cost}) == action
+        assert policy.act(None, {"cost_per_second": 0.01}) == action  # chosen at the episode's start
+    with pytest.raises(ValueError, match="cut 3 bins, not 2"):
+        ConditionRulePolicy("cost_per_second", [0.03, 0.08], [Rule(1), Rule(2)])
+
+
+def test_rules_per_cost_bin_are_chosen_at_each_bins_cost_and_counted_on_validation(dataset):
+    env = gym.make("nico_shake_env:NicoShakeHurried-v0", backend="replay", dataset=str(dataset), capsules=CAPS)
+    rng = np.random.default_rng(0)
+
+    def runs(n):  # a long rule, more often right but slow, and a short one; the costs drawn as the env draws them
+        costs = 0.05 * 10 ** rng.uniform(-0.5, 0.5, n)
+        long = [Episode("coins-2", 0, i, "coins", "coins", True, 1, 1, 4, 4.0, 1.0 - 4.0 * c, (), c)
+                for i, c in enumerate(costs)]
+        short = [Episode("coins-2", 0, i, "coins", "coins", True, 1, 1, 1, 1.0, 0.8 - 1.0 * c, (), c)
+                 for i, c in enumerate(costs)]
+        return {"long": long, "short": short}
+
+    chosen = choose_bins(env, runs(40), runs(400))
+    # the long rule pays at a cost below 0.2 / 3 = 0.067 per second, the short one above: two bins tell them apart
+    assert chosen["key"] == "cost_per_second" and chosen["bins"] >= 2
+    assert chosen["by_bin"][0] == "long" and chosen["by_bin"][-1] == "short"
+    assert set(chosen["validation_return"]) == {"1", "2", "4", "8", "16"}
+    values = chosen["validation_return"]
+    assert values["2"] > values["1"]
+    n = chosen["bins"]
+    assert abs(values[str(2 * n)] - values[str(n)]) < 0.005  # halving the bins changes the return by less
+    env.close()
+
+
 def test_paired_refuses_policies_that_played_other_episodes():
     def episode(seed):
-        return Episode("coins-2", 0, seed, "coins", "coins", True, 1.0, 1.0, 1, 1.0, 0.5, ())
+        return Episode("coins-2", 0, seed, "coins", "coins", True, 1.0, 1.0, 1, 1.0, 0.5, (), 0.05)
 
     with pytest.raises(ValueError, match="did not play the same episodes"):
         paired({"learned": [episode(0)], "fixed-1@0deg-1Hz": [episode(1)]})
@@ -229,11 +305,12 @@ def test_benchmark_writes_the_fields_and_plays_every_policy_on_the_same_episodes
     moves = {f"{a:g}deg-{f:g}Hz" for a in (0, 45, 90) for f in (0.75, 1, 1.5)}
     expected = ({f"fixed-{n}@{m}" for n in range(1, BUDGET + 1) for m in moves}
                 | {f"threshold-{t:g}@{m}" for t in THRESHOLDS for m in moves} | {f"vote-3@{m}" for m in moves}
+                | {f"sprt-{a:g}@{m}" for a in LOG_RATIOS for m in moves} | {f"rounds-3x50@{m}" for m in moves}
                 | {"infogain", "fill-rules", "random"})
     assert set(saved["policies"]) == expected
     for name, row in saved["policies"].items():
-        assert row["episodes"] == 4 and row["kind"] in ("fixed", "threshold", "vote", "infogain", "fill-rules",
-                                                         "random"), name
+        assert row["episodes"] == 4 and row["kind"] in ("fixed", "threshold", "sprt", "vote", "rounds", "infogain",
+                                                         "fill-rules", "random"), name
         lo, hi = row["accuracy_ci95"]
         assert 0 <= lo <= row["accuracy"] <= hi <= 1
     assert saved["policies"]["fixed-2@45deg-1.5Hz"]["movement"] == [45.0, 1.5]

@@ -78,7 +78,9 @@ class NicoShakeEnv(gym.Env, EzPickle):
     Every shaking step costs ``cost_per_second`` times its duration in seconds (``reward_shake``). On commit,
     ``reward_material`` is +1 for the right material and ``-wrong_penalty`` for a wrong one, and
     ``reward_weight`` is ``-weight_error_weight * |predicted - true| / true`` (0 where the weight is unknown).
-    Every term is in ``info``.
+    Every term is in ``info``, with the episode's ``cost_per_second``, the belief (``probs``, ``predicted_material``,
+    ``predicted_weight_g``, ``weight_std_g``) and ``shake_log_probs``, the core's log-probabilities (10,) for the
+    last shake heard alone (uniform before any): that shake's own evidence.
 
     ## Starting State
 
@@ -184,7 +186,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
             self.backend.close()
             raise
         self.capsule_ids = ids
-        self._noise_gain = self.noise_range[1]
+        self._noise_gain, self._cost = self.noise_range[1], self.cost_per_second
         self.action_space = spaces.Discrete(1 + len(self.commands))
         self.observation_space = spaces.Box(0.0, 1.0, shape=(self._n_obs(),), dtype=np.float32)
         self._max_seconds = self.shake_budget / min(c.frequency_hz for c in self.commands)
@@ -229,10 +231,10 @@ class NicoShakeEnv(gym.Env, EzPickle):
             raise ValueError(f"options['capsule'] {capsule_id!r} is not one of this env's capsules: "
                              f"{list(self.capsule_ids)}")
         self._capsule = _known_capsule(capsule_id)
-        low, high = self.noise_range
-        self._noise_gain = float(self.np_random.uniform(low, high)) if high > low else low
+        self._draw_conditions()
         self.backend.load(capsule_id, rng=self.np_random, noise_gain=self._noise_gain, handover=options.get("handover"))
         self._belief = _sound(self.sensing.reset())
+        self._shake_log_probs = np.full(len(MATERIALS), -math.log(len(MATERIALS)))
         self._shakes = 0
         self._shakes_by_movement = dict.fromkeys(self.movements, 0)
         self._seconds = 0.0
@@ -252,7 +254,7 @@ class NicoShakeEnv(gym.Env, EzPickle):
                 terms["shakes_clipped"] = command.count - left
                 command = ShakeCommand(command.angle_deg, command.frequency_hz, left)
             self._listen(command)
-            terms["reward_shake"] = -self.cost_per_second * command.duration_s
+            terms["reward_shake"] = -self._cost * command.duration_s
         commit = command is None or self._shakes >= self.shake_budget
         if commit:
             terms.update(self.answer_terms())
@@ -290,14 +292,22 @@ class NicoShakeEnv(gym.Env, EzPickle):
                 clip = rec.clip_ids[i]
                 if clip not in self._encoded:
                     self._encoded[clip] = self.sensing.encode(rec.shake(i), rec.sample_rate)
-                self._belief = _sound(self.sensing.update_encoded(self._encoded[clip]))
+                embedding = self._encoded[clip]
             else:
-                self._belief = _sound(self.sensing.update(rec.shake(i), rec.sample_rate))
+                embedding = self.sensing.encode(rec.shake(i), rec.sample_rate)
+            self._belief = _sound(self.sensing.update_encoded(embedding))
+            self._shake_log_probs = self.sensing.alone(embedding)
         self._shakes += command.count
         self._shakes_by_movement[(command.angle_deg, command.frequency_hz)] += command.count
         self._seconds += command.duration_s
         self._last_command = command
         self._last = rec
+
+    def _draw_conditions(self) -> None:
+        """The episode's conditions, drawn with ``np_random`` at reset: its noise gain, and the cost per second."""
+        low, high = self.noise_range
+        self._noise_gain = float(self.np_random.uniform(low, high)) if high > low else low
+        self._cost = self.cost_per_second
 
     def answer_terms(self) -> dict:
         """The reward terms committing now would give (``reward_material``, ``reward_weight``), without
@@ -343,6 +353,8 @@ class NicoShakeEnv(gym.Env, EzPickle):
             "weight_std_g": float(b.weight_std_g),
             "shakes": self._shakes,
             "seconds": float(self._seconds),
+            "cost_per_second": self._cost,
+            "shake_log_probs": self._shake_log_probs.copy(),
             "noise_gain": self._noise_gain,
             "handover": self.backend.handover,
             **terms,

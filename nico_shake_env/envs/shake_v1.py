@@ -42,9 +42,8 @@ class NicoShakeEnvV1(NicoShakeEnv):
         return N_OBS + 1 + len(self.movements)
 
     def _observe(self) -> np.ndarray:
-        obs = np.empty(self._n_obs(), dtype=np.float32)
-        obs[:N_OBS] = super()._observe()
         p = self._belief.probs
-        obs[N_OBS] = -np.sum(p * np.log(np.maximum(p, 1e-12))) / np.log(len(MATERIALS))
-        obs[N_OBS + 1:] = [self._shakes_by_movement[m] / self.shake_budget for m in self.movements]
+        entropy = -np.sum(p * np.log(np.maximum(p, 1e-12))) / np.log(len(MATERIALS))
+        shakes = [self._shakes_by_movement[m] / self.shake_budget for m in self.movements]
+        obs = np.concatenate([super()._observe(), [entropy], shakes], dtype=np.float32)
         return np.clip(obs, 0.0, 1.0, out=obs)

@@ -12,10 +12,14 @@ import numpy as np
 from policies import Episode, FillRulePolicy, InfoGainPolicy, fit_confusions, rollout
 
 from ..stats import paired_bootstrap
-from .baselines import fill_rules, one_movement, rules
+from .baselines import condition_edges, condition_key, condition_range, condition_rules, fill_rules, one_movement, rules
 from .play import episode_plan, play, replay_env
 
-__all__ = ["analyse", "choose_rules", "fill_oracle", "movement_headroom", "paired", "verdict"]
+__all__ = ["BIN_COUNTS", "BIN_TOLERANCE", "analyse", "bin_of", "choose_bins", "choose_rules", "fill_oracle",
+           "movement_headroom", "paired", "verdict"]
+
+BIN_COUNTS = (1, 2, 4, 8, 16)  # the rule per condition's bins tried
+BIN_TOLERANCE = 0.005  # bins are fine enough when twice as many change the validation return by less than this
 
 
 def _mean_return(episodes: list[Episode], material: str | None = None) -> float:
@@ -31,17 +35,76 @@ def _choose_fill(runs: dict[str, list[Episode]]) -> dict:
             "by_material": {m: max(runs, key=lambda n: _mean_return(runs[n], m)) for m in materials}}
 
 
+def bin_of(episodes: list[Episode], key: str, edges: list[float]) -> np.ndarray:
+    """Each episode's bin (int (n,)) of its condition ``key`` among the bins ``edges`` (inner edges) cut."""
+    return np.searchsorted(np.asarray(edges, dtype=float), [getattr(e, key) for e in episodes], side="right")
+
+
+def _choose_bins(runs: dict[str, list[Episode]], key: str, edges: list[float], spread: tuple[float, float]
+                 ) -> tuple[list[str], dict]:
+    """On ``runs``' episodes of the one-movement rules: per cost bin the rule of highest mean return at that bin's
+    mean cost, and per material and bin the same: (by_bin, by_material_bin).
+
+    These rules do not read the cost, so an episode's return at any cost is known, ``answer - cost * seconds``:
+    every episode of the agent's data prices each bin (choosing on each bin's own few episodes would choose on
+    noise). ``spread``: the costs' range (low, high), log-uniform as the env draws them."""
+    if key != "cost_per_second":
+        raise ValueError(f"rules per condition {key!r}: only the cost per second is binned")
+    names = list(runs)
+    seconds = np.array([[e.seconds for e in runs[n]] for n in names])  # (rules, episodes)
+    answers = np.array([[e.ret for e in runs[n]] for n in names]) + seconds * [[e.cost_per_second for e in runs[n]]
+                                                                              for n in names]
+    materials = np.array([e.material for e in runs[names[0]]])
+    bounds = np.log10([spread[0], *edges, spread[1]])
+    # the mean of a log-uniform cost over each bin
+    costs = [(10 ** hi - 10 ** lo) / ((hi - lo) * np.log(10)) if hi > lo else 10 ** lo
+             for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)]
+
+    def best(cost: float, mask: np.ndarray) -> str:
+        return names[int(np.argmax(answers[:, mask].mean(axis=1) - cost * seconds[:, mask].mean(axis=1)))]
+
+    everything = np.ones(len(materials), dtype=bool)
+    return ([best(c, everything) for c in costs],
+            {m: [best(c, materials == m) for c in costs] for m in sorted(set(materials))})
+
+
+def _bins_return(runs: dict[str, list[Episode]], by_bin: list[str], key: str, edges: list[float]) -> float:
+    """The mean return of playing each episode of ``runs`` with its bin's rule of ``by_bin``."""
+    bins = bin_of(next(iter(runs.values())), key, edges)
+    return float(np.mean([runs[by_bin[b]][i].ret for i, b in enumerate(bins)]))
+
+
+def choose_bins(env, agent_runs: dict[str, list[Episode]], validation_runs: dict[str, list[Episode]]) -> dict:
+    """The rule per observed condition: bins of :data:`BIN_COUNTS`, each count's rules chosen on ``agent_runs``
+    and scored on ``validation_runs`` (the one-movement rules' episodes there); the count chosen is the first whose
+    halving (twice the bins) changes the validation return by less than :data:`BIN_TOLERANCE`. Returns
+    ``{"key", "bins", "edges", "by_bin", "by_material_bin", "validation_return": {bins: return}}``."""
+    key, spread = condition_key(env), condition_range(env)
+    scores, choices = {}, {}
+    for n in BIN_COUNTS:
+        edges = condition_edges(env, n)
+        choices[n] = (edges, *_choose_bins(agent_runs, key, edges, spread))
+        scores[n] = _bins_return(validation_runs, choices[n][1], key, edges)
+    halved = zip(BIN_COUNTS[:-1], BIN_COUNTS[1:], strict=True)
+    n = next((n for n, m in halved if abs(scores[m] - scores[n]) < BIN_TOLERANCE), BIN_COUNTS[-1])
+    edges, by_bin, by_material_bin = choices[n]
+    return {"key": key, "bins": n, "edges": edges, "by_bin": by_bin, "by_material_bin": by_material_bin,
+            "validation_return": {str(k): v for k, v in scores.items()}}
+
+
 def choose_rules(agent_data: Path, task: dict, *, noise_gain: float = 0.0, capsules=None, episodes: int = 4,
-                 seed: int = 1) -> tuple[dict, dict]:
+                 seed: int = 1, validation_data: Path | None = None) -> tuple[dict, dict]:
     """On the agent's training data: the information-gain confusions ({(angle, freq): (K, K)}), and the rule of
     highest mean return there, ``{"name", "chosen_on": "agent-train", "mean_return_there", "opening",
-    "by_material"}``: ``opening`` is the one-movement rule of highest return there and ``by_material`` each
-    material's (the rule per fill heard plays them, :func:`fill_oracle` gives each material's episodes to its rule).
+    "by_material", "conditions"}``: ``opening`` is the one-movement rule of highest return there and ``by_material``
+    each material's (the rule per fill heard plays them, :func:`fill_oracle` gives each material's episodes to its
+    rule); on a task whose condition changes (:func:`~.baselines.condition_key`), ``conditions`` is the rule per
+    condition of :func:`choose_bins`, its bins counted on ``validation_data`` (else None).
 
-    The information-gain rule's and the rule per fill's returns there are cross-fitted: each hand-over's episodes
-    are played with the confusions, or the rules, chosen on the other hand-overs, as the benchmark plays them on
-    grasps they were never chosen on (fitted and scored on the same episodes, they would be chosen for having
-    learnt their answers). Agent data of one hand-over per capsule leave both out of the choice.
+    The information-gain rule's, the rule per fill's and the rule per condition's returns there are cross-fitted:
+    each hand-over's episodes are played with the confusions, or the rules, chosen on the other hand-overs, as the
+    benchmark plays them on grasps they were never chosen on (fitted and scored on the same episodes, they would be
+    chosen for having learnt their answers). Agent data of one hand-over per capsule leave them out of the choice.
     """
     env = replay_env(agent_data, noise_gain=noise_gain, capsules=capsules, **task)
     plan = episode_plan(env, episodes, seed)
@@ -49,20 +112,36 @@ def choose_rules(agent_data: Path, task: dict, *, noise_gain: float = 0.0, capsu
     policies = rules(env, confusions)
     one = one_movement(policies)
     runs = play(env, [p for p in policies if not isinstance(p, InfoGainPolicy)], plan)
-    fill = _choose_fill({p.name: runs[p.name] for p in one})
+    one_runs = {p.name: runs[p.name] for p in one}
+    fill = _choose_fill(one_runs)
+    conditions = None
+    if condition_key(env) is not None:
+        if validation_data is None:
+            raise ValueError("this task's condition changes from episode to episode: give validation_data, where the "
+                             "rule per condition's bins are counted")
+        val_env = replay_env(validation_data, noise_gain=noise_gain, capsules=capsules, **task)
+        val_runs = play(val_env, one_movement(rules(val_env, confusions)), episode_plan(val_env, episodes, seed))
+        val_env.close()
+        conditions = choose_bins(env, one_runs, val_runs)
     folds = sorted({h for _, h, _ in plan})
     if len(folds) > 1:  # with one hand-over per capsule they cannot be scored on grasps they were not chosen on
-        crossed, heard = [], []
+        crossed, heard, binned = [], [], []
         for h in folds:
             fold = [e for e in plan if e[1] == h]
             crossed += rollout(InfoGainPolicy(env, fit_confusions(env, [e for e in plan if e[1] != h])), env, fold)
             others = {p.name: [e for e in runs[p.name] if e.handover != h] for p in one}
             heard += rollout(fill_rules(one, _choose_fill(others)), env, fold)
+            if conditions is not None:
+                key, edges = conditions["key"], conditions["edges"]
+                by_bin = _choose_bins(others, key, edges, condition_range(env))[0]
+                binned += rollout(condition_rules(one, key, edges, by_bin), env, fold)
         runs[InfoGainPolicy.name], runs[FillRulePolicy.name] = crossed, heard
+        if conditions is not None:
+            runs[condition_rules(one, conditions["key"], conditions["edges"], conditions["by_bin"]).name] = binned
     env.close()
     best = max(runs, key=lambda n: _mean_return(runs[n]))
     return confusions, {"name": best, "chosen_on": "agent-train", "mean_return_there": _mean_return(runs[best]),
-                        **fill}
+                        **fill, "conditions": conditions}
 
 
 def paired(runs: dict[str, list[Episode]], of: str = "learned") -> dict[str, dict]:

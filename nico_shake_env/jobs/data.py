@@ -32,11 +32,11 @@ from ..dataset import open_dataset
 from ..dataset.embeddings_file import cache_file, read_embeddings, write_embeddings
 from ..dataset.format import sha256_of
 from ..dataset.writer import write_manifest
-from ..package_data import CANONICAL_INDEX
+from ..package_data import CANONICAL_INDEX, canonical_path
 from ..record import Episode, record
 
-__all__ = ["GRID_SHAKES", "SENSING_DATA_SEED", "SPLITS", "TASK", "TASK_COST", "Part", "Split", "build", "main",
-           "write_index"]
+__all__ = ["GRID_SHAKES", "SENSING_DATA_SEED", "SPLITS", "TASK", "TASK_COST", "Part", "Split", "build", "data_path",
+           "main", "write_index"]
 
 TASK = DEFAULT_ENV_ID  # the quiet task, whose data these are
 TASK_COST = 0.05  # the env's default shaking cost per second: the task every policy is trained and measured at
@@ -77,6 +77,14 @@ SPLITS = {s.name: s for s in (
     Split("benchmark", (Part(13, 4), Part(14, 4)),
           "the benchmark every figure is measured on: 8 hand-overs of every capsule over 2 recording seeds"),
 )}
+
+
+def data_path(task: str, split: str) -> Path:
+    """The canonical dataset ``split`` that the env id ``task`` plays: its own, or another task's
+    (its class's ``canonical_task``: NicoShakeHurried-v0 replays NicoShake-v1's)."""
+    from ..envs import env_class
+
+    return canonical_path(env_class(task).canonical_task, split)
 
 
 def record_part(part: Part, folder: Path, *, workers: int, capsules: list[str] | None = None) -> Path:

@@ -34,10 +34,9 @@ import numpy as np
 from policies import Episode
 
 from ..cli import ArgumentParser, add_json_option, at_least, refuses_bad_input, write_json
-from ..package_data import canonical_path
 from ..parallel import EXECUTORS, ordered_map
 from ..stats import iqm, paired_bootstrap, seed_summary, seeds_and_grasps_bootstrap, wilson_interval
-from .data import TASK, TASK_COST
+from .data import TASK, TASK_COST, data_path
 from .zoo import CONF_FILES, conf_file, read_hyperparams
 
 __all__ = ["EPISODES", "RESULTS", "SEEDS", "baselines", "leaderboard_rows", "main", "page", "play_policies", "score"]
@@ -60,7 +59,7 @@ def _task_kwargs(task: str) -> dict:
 def _benchmark_env(task: str):
     from ..evaluation.play import replay_env
 
-    return replay_env(canonical_path(task, "benchmark"), **_task_kwargs(task))
+    return replay_env(data_path(task, "benchmark"), **_task_kwargs(task))
 
 
 def _columns(episodes: list[Episode]) -> dict[str, list]:
@@ -77,9 +76,10 @@ def _benchmark(task: str) -> dict:
     """Which benchmark: its folder in the repository (the wheel ships a copy) and its manifest's sha256 (read once
     per process: the canonical data are read-only)."""
     from ..dataset import open_dataset
+    from ..envs import env_class
 
-    return {"benchmark": f"recordings/canonical/{task}/benchmark",
-            "benchmark_manifest_sha256": open_dataset(canonical_path(task, "benchmark")).manifest_sha256}
+    return {"benchmark": f"recordings/canonical/{env_class(task).canonical_task}/benchmark",
+            "benchmark_manifest_sha256": open_dataset(data_path(task, "benchmark")).manifest_sha256}
 
 
 def play_policies(task: str, make_policies) -> tuple[dict[str, list[Episode]], dict[str, object]]:
@@ -100,12 +100,12 @@ def baselines(task: str = TASK) -> dict:
     from ..evaluation.analyses import choose_rules
     from ..evaluation.baselines import rules
 
-    confusions, best = choose_rules(canonical_path(task, "agent-train"), _task_kwargs(task), episodes=EPISODES,
-                                    seed=RULES_SEED)
+    confusions, best = choose_rules(data_path(task, "agent-train"), _task_kwargs(task), episodes=EPISODES,
+                                    seed=RULES_SEED, validation_data=data_path(task, "validation"))
     runs, policies = play_policies(task, lambda env: rules(env, confusions, best))
     first = next(iter(runs.values()))
     return {"task": task, **_benchmark(task), "episodes_per_handover": EPISODES, "plan_seed": PLAN_SEED,
-            "chosen_rule": best, "plan": _plan_of(first),
+            "chosen_rule": best, "plan": _plan_of(first), "cost_per_second": [e.cost_per_second for e in first],
             "policies": {name: {"kind": policies[name].kind, **_columns(eps)} for name, eps in runs.items()}}
 
 
@@ -150,17 +150,20 @@ def _groups(plan: list[list]) -> tuple[list, list]:
     return [(c, h) for c, h, *_ in plan], [c for c, *_ in plan]
 
 
-def _baseline_row(task: str, name: str, kind: str, cols: dict, plan: list, chosen: str, bench: dict) -> dict:
+def _baseline_row(task: str, name: str, kind: str, cols: dict, plan: list, chosen: str, bench: dict,
+                  rule: dict | None = None) -> dict:
+    """A rule's (or an oracle's) row; with ``rule`` (the chosen rule's columns), its paired difference from it."""
     groups, strata = _groups(plan)
     ret = np.asarray(cols["ret"], dtype=float)
     mean, ci = paired_bootstrap(ret, groups, strata)
+    diff = paired_bootstrap(ret - np.asarray(rule["ret"], dtype=float), groups, strata) if rule else (None, None)
     correct = int(np.sum(cols["correct"]))
     return {"task": task, "policy": name, "algo": None, "kind": kind, "seeds": 1, "n_timesteps": None,
             "mean_return": mean, "mean_return_ci95": list(ci), "iqm_return": mean, "iqm_return_ci95": list(ci),
             "accuracy": correct / len(ret), "accuracy_ci95": list(wilson_interval(correct, len(ret))),
             "mean_shakes": float(np.mean(cols["shakes"])), "mean_seconds": float(np.mean(cols["seconds"])),
-            "episodes": len(ret), "chosen_rule": name == chosen, "vs_rule": None, "return_diff": None,
-            "return_diff_ci95": None, **bench}
+            "episodes": len(ret), "chosen_rule": name == chosen, "vs_rule": chosen if rule else None,
+            "return_diff": diff[0], "return_diff_ci95": None if rule is None else list(diff[1]), **bench}
 
 
 def _learned_row(task: str, algo: str, seeds: list[dict], rule: dict, plan: list, chosen: str, bench: dict) -> dict:
@@ -189,11 +192,16 @@ def _learned_row(task: str, algo: str, seeds: list[dict], rule: dict, plan: list
 
 
 def _oracle(base: dict) -> dict:
-    """The fill oracle's episodes: each material's episodes played by its best rule on the agent-train data."""
-    by_material = base["chosen_rule"]["by_material"]
+    """The fill oracle's episodes: each material's episodes played by its best rule on the agent-train data, per
+    condition bin on a task whose condition changes."""
+    conditions = base["chosen_rule"].get("conditions")
+    if conditions:
+        by_bin = conditions["by_material_bin"]
+        bins = np.searchsorted(conditions["edges"], base[conditions["key"]], side="right")
     cols = {k: [] for k in COLUMNS}
     for i, (*_, material) in enumerate(base["plan"]):
-        rule = base["policies"][by_material[material]]
+        name = by_bin[material][bins[i]] if conditions else base["chosen_rule"]["by_material"][material]
+        rule = base["policies"][name]
         for k in COLUMNS:
             cols[k].append(rule[k][i])
     return cols
@@ -208,7 +216,8 @@ def leaderboard_rows(results: Path = RESULTS) -> list[dict]:
         bench = {k: base[k] for k in ("benchmark", "benchmark_manifest_sha256")}
         for name, p in base["policies"].items():
             rows.append(_baseline_row(task, name, p["kind"], p, plan, chosen, bench))
-        rows.append(_baseline_row(task, "fill-oracle", "oracle", _oracle(base), plan, chosen, bench))
+        rows.append(_baseline_row(task, "fill-oracle", "oracle", _oracle(base), plan, chosen, bench,
+                                  base["policies"][chosen]))
         for folder in sorted(p for p in base_file.parent.iterdir() if p.is_dir()):
             seeds = [json.loads(f.read_text()) for f in sorted(folder.glob("seed*.json"))]
             if seeds:
@@ -257,12 +266,52 @@ def _page(rows: list[dict], results: Path) -> str:
                 "a tie. The best rule of each kind is picked here on the benchmark itself (hindsight); only the "
                 "chosen rule was picked without it. Every row is in "
                 "[`results/leaderboard.json`](leaderboard.json).", "",
-                f"![accuracy against seconds]({results.name}_pareto.png)", ""]
+                f"![accuracy against seconds]({_pareto_name(results, task)})", ""]
     return "\n".join(out)
 
 
+def claims(rows: list[dict], results: Path = RESULTS) -> dict:
+    """Per task with learned rows, the claim that a learned agent shakes better than the rules: the learned row of
+    the (algorithm, configuration) of highest mean validation return (its search's confirmed best,
+    ``results/<task>/search/<algo>.json``), against the chosen rule, and the share of the gap from the rule to the
+    oracle of highest return that it closes (None where that gap is under 0.01 or its interval holds 0)."""
+    out = {}
+    for task in dict.fromkeys(r["task"] for r in rows):
+        mine = [r for r in rows if r["task"] == task]
+        searched = {}
+        for r in mine:
+            path = results / task / "search" / f"{r['policy']}.json"
+            if r["kind"] == "learned" and path.is_file():
+                searched[r["policy"]] = (r, json.loads(path.read_text()))
+        if not searched:
+            continue
+        row, search = max(searched.values(), key=lambda rs: rs[1]["best"]["value"])
+        trained = json.loads(next((results / task / row["policy"]).glob("seed*.json")).read_text())
+        rule = next(r for r in mine if r["chosen_rule"])
+        oracle = max((r for r in mine if r["kind"] == "oracle"), key=lambda r: r["mean_return"])
+        gap, (lo, hi) = oracle["return_diff"], oracle["return_diff_ci95"]
+        closes = gap >= 0.01 and lo > 0
+        out[task] = {"learned": {"algorithm": row["algo"], "policy": row["policy"],
+                                 "configuration": trained["conf_file"],
+                                 "hyperparams": trained["hyperparams"], "validation_return": search["best"]["value"],
+                                 "search_trial": search["best"]["number"]},
+                     "rule": rule["policy"], "oracle": oracle["policy"], "rule_return": rule["mean_return"],
+                     "oracle_return": oracle["mean_return"], "learned_return": row["mean_return"],
+                     "return_diff": row["return_diff"], "return_diff_ci95": row["return_diff_ci95"],
+                     "oracle_gap": gap, "oracle_gap_ci95": [lo, hi],
+                     "gap_closed": row["return_diff"] / gap if closes else None, "benchmark": row["benchmark"]}
+    return out
+
+
+def _pareto_name(results: Path, task: str) -> str:
+    """The plot of ``task``'s rows: ``leaderboard_pareto.png`` for the quiet task, ``leaderboard_pareto_<task>.png``
+    for another."""
+    return f"{results.name}_pareto.png" if task == TASK else f"{results.name}_pareto_{task}.png"
+
+
 def page(results: Path = RESULTS) -> list[dict]:
-    """Write ``results.json``, ``.md`` and ``_pareto.png`` beside ``results`` from its files; returns the rows."""
+    """Write ``results.json``, ``.md`` and each task's plot (:func:`_pareto_name`) beside ``results`` from its files,
+    and ``claims.json`` (:func:`claims`); returns the rows."""
     from ..evaluation.plots import pareto_plot
 
     rows = leaderboard_rows(results)
@@ -272,16 +321,17 @@ def page(results: Path = RESULTS) -> list[dict]:
     stem = results.parent / results.name
     stem.with_suffix(".json").write_text(json.dumps(rows, indent=1) + "\n")
     stem.with_suffix(".md").write_text(_page(rows, results))
-    task = rows[0]["task"]
-    per_seed = {}  # each learned row's seeds as (mean seconds, accuracy): the plot's spread
-    for r in rows:
-        if r["task"] == task and r["kind"] == "learned":
-            files = sorted((results / task / r["policy"]).glob("seed*.json"))
-            episodes = [json.loads(f.read_text())["episodes"] for f in files]
-            per_seed[f"{r['policy']} ({r['seeds']} seeds)"] = [(float(np.mean(e["seconds"])),
-                                                                float(np.mean(e["correct"]))) for e in episodes]
-    pareto_plot({r["policy"]: r for r in rows if r["task"] == task and r["kind"] not in ("learned", "oracle")},
-                per_seed, results.parent / f"{results.name}_pareto.png")
+    (results.parent / "claims.json").write_text(json.dumps(claims(rows, results), indent=1) + "\n")
+    for task in dict.fromkeys(r["task"] for r in rows):
+        per_seed = {}  # each learned row's seeds as (mean seconds, accuracy): the plot's spread
+        for r in rows:
+            if r["task"] == task and r["kind"] == "learned":
+                files = sorted((results / task / r["policy"]).glob("seed*.json"))
+                episodes = [json.loads(f.read_text())["episodes"] for f in files]
+                per_seed[f"{r['policy']} ({r['seeds']} seeds)"] = [(float(np.mean(e["seconds"])),
+                                                                    float(np.mean(e["correct"]))) for e in episodes]
+        pareto_plot({r["policy"]: r for r in rows if r["task"] == task and r["kind"] not in ("learned", "oracle")},
+                    per_seed, results.parent / _pareto_name(results, task))
     return rows
 
 

@@ -38,10 +38,9 @@ from classifiers.tpe import journal_storage, optimize_shared
 from ..cli import ArgumentParser, refuses_bad_input
 from ..envs import embeddings
 from ..evaluation.play import learned_rows
-from ..package_data import canonical_path
 from ..parallel import ordered_map
 from .cli import parse_pairs
-from .data import TASK_COST
+from .data import TASK_COST, data_path
 from .zoo import CONF_FILES, ENV_ID, conf_file, read_hyperparams
 
 __all__ = ["SearchJob", "main", "run_search_worker", "suggest"]
@@ -91,6 +90,7 @@ class SearchJob:
     """One worker's share of a search: the algorithm, where the agents train and are scored, and the shared study."""
 
     algo: str
+    task: str  # the env id trained and scored
     agent_data: str
     validation: tuple[str, ...]
     conf: str | None
@@ -106,7 +106,7 @@ class SearchJob:
 
 def _score(job: SearchJob, model: Path) -> list[float]:
     """The agent's mean return on each validation dataset."""
-    task = {"env_id": f"nico_shake_env:{ENV_ID}", **{k: v for k, v in job.env_kwargs.items() if k != "capsules"}}
+    task = {"env_id": f"nico_shake_env:{job.task}", **{k: v for k, v in job.env_kwargs.items() if k != "capsules"}}
     return [learned_rows(Path(v), task, {"learned": model}, episodes=job.episodes)["learned"]["mean_return"]
             for v in job.validation]
 
@@ -117,7 +117,8 @@ def _train_and_score(job: SearchJob, params: dict, seed: int, out: Path) -> list
 
     model = out / "model.zip"
     if not model.is_file():
-        model = train(algo=job.algo, seed=seed, out=out, dataset=job.agent_data, timesteps=job.timesteps, conf=job.conf,
+        model = train(algo=job.algo, env_id=job.task, seed=seed, out=out, dataset=job.agent_data,
+                      timesteps=job.timesteps, conf=job.conf,
                       hyperparams=params, env_kwargs=job.env_kwargs, progress_bar=False)
     return _score(job, model)
 
@@ -152,6 +153,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser = ArgumentParser(prog="python -m nico_shake_env.jobs.search",
                             description=__doc__.splitlines()[0])
     parser.add_argument("--algo", default="ppo", choices=list(CONF_FILES))
+    parser.add_argument("--task", default=ENV_ID, help="the env id trained and scored (default: %(default)s)")
     parser.add_argument("--trials", type=int, default=8)
     parser.add_argument("--validation-data", default=None,
                         help="comma-separated dataset folders to score on (default: the canonical validation data)")
@@ -182,9 +184,9 @@ def main(argv: list[str] | None = None) -> dict:
         parser.error("--env-kwargs: the search is at the task's cost, the env's default")
     torch.set_num_threads(1)
     conf = args.conf_file or conf_file(args.algo)
-    agent_data = args.agent_data or canonical_path(ENV_ID, "agent-train")
+    agent_data = args.agent_data or data_path(args.task, "agent-train")
     validation = tuple(str(Path(v).resolve()) for v in (args.validation_data.split(",") if args.validation_data else
-                                                         [canonical_path(ENV_ID, "validation")]))
+                                                         [data_path(args.task, "validation")]))
     if str(Path(agent_data).resolve()) in validation:
         parser.error("--validation-data: the agent's training data cannot validate it")
     for data in (agent_data, *validation):  # the workers read every clip's embedding instead of computing it
@@ -192,7 +194,9 @@ def main(argv: list[str] | None = None) -> dict:
     args.out.mkdir(parents=True, exist_ok=True)
     journal = str((args.out / "search.journal").resolve())
     optuna.create_study(study_name="agent", storage=journal_storage(journal), load_if_exists=True, direction="maximize")
-    jobs = [SearchJob(args.algo, str(Path(agent_data).resolve()), validation, None if conf is None else str(conf),
+    read_hyperparams(conf, args.task)  # a yml without the task's entry fails now
+    jobs = [SearchJob(args.algo, args.task, str(Path(agent_data).resolve()), validation,
+                      None if conf is None else str(conf),
                       args.timesteps, {**extra, "cost_per_second": TASK_COST}, args.episodes_per_handover,
                       str(args.out.resolve()), journal, args.trials, args.seed, w) for w in range(max(args.workers, 1))]
     ran = list(ordered_map(run_search_worker, jobs, workers=args.workers))
@@ -209,13 +213,14 @@ def main(argv: list[str] | None = None) -> dict:
         best = {"number": study.best_trial.number, "value": study.best_value,
                 "hyperparams": study.best_trial.user_attrs["hyperparams"]}
         how = f"mean return {best['value']:.3f}"
-    entry = {**read_hyperparams(conf), **best["hyperparams"]}
+    entry = {**read_hyperparams(conf, args.task), **best["hyperparams"]}
     (args.out / "best.yml").write_text(
         f"# nico_shake_env.jobs.search's best trial ({best['number']}, {how} on {', '.join(validation)}),\n"
-        f"# over {conf}\n" + yaml.safe_dump({ENV_ID: entry}, sort_keys=False))
+        f"# over {conf}\n" + yaml.safe_dump({args.task: entry}, sort_keys=False))
     result = {"trials": [{"number": t.number, "value": t.value, **t.user_attrs} for t in trials],
               "confirmed": confirmed, "best": best,
-              "validation_data": list(validation), "agent_data": str(agent_data), "timesteps": args.timesteps,
+              "task": args.task, "validation_data": list(validation), "agent_data": str(agent_data),
+              "timesteps": args.timesteps,
               "trials_per_worker": ran, "conf_file": None if conf is None else str(conf)}
     (args.out / "search.json").write_text(json.dumps(result, indent=2) + "\n")
     print(f"best of {len(trials)} trials: {best['number']}, {how} on the validation data; "

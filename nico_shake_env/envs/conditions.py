@@ -1,0 +1,78 @@
+"""The tasks whose conditions change from episode to episode: NicoShakeHurried-v0, an owner in a hurry of their own
+each episode, and the observation they share, which holds the condition and what the quiet task's rules do not use
+(the last shake's own evidence, the movements tried)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from gymnasium.utils import EzPickle
+
+from ..capsules import MATERIALS
+from .shake_v0 import _number
+from .shake_v1 import NicoShakeEnvV1
+
+__all__ = ["COST_RANGE", "LOG_PROB_FLOOR", "ROOM_LEVEL_RANGE_DBFS", "NicoShakeHurriedEnv", "condition_obs"]
+
+COST_RANGE = (0.005, 0.5)  # cost per second observed on a log scale over this range
+ROOM_LEVEL_RANGE_DBFS = (-90.0, 0.0)  # room level observed over this range; 0 where the room was not measured
+LOG_PROB_FLOOR = 30.0  # a shake's log-probabilities are observed over [-30, 0]
+
+
+def condition_obs(cost_per_second: float, room_level_dbfs: float) -> tuple[float, float]:
+    """The observed condition, each in [0, 1]: (room level, cost per second)."""
+    lo, hi = ROOM_LEVEL_RANGE_DBFS
+    level = 0.0 if not math.isfinite(room_level_dbfs) else (room_level_dbfs - lo) / (hi - lo)
+    cost = math.log10(max(cost_per_second, COST_RANGE[0]) / COST_RANGE[0]) / math.log10(COST_RANGE[1] / COST_RANGE[0])
+    return level, cost
+
+
+class NicoShakeHurriedEnv(NicoShakeEnvV1):
+    """
+    ## Description
+
+    NicoShake-v1 with an owner in a hurry of their own: each episode's cost per second is drawn at reset, from the
+    reset's seed, as ``c = cost_per_second * 10**u`` with ``u ~ U[-cost_spread, cost_spread]`` (0.016 to 0.16 per
+    second with the defaults), and observed. One agent serves every cost. It replays the quiet task's canonical
+    data (``canonical_task``), as NicoShake-v1 does.
+
+    ## Observation Space
+
+    ``Box(0, 1, (19 + M + C,), float32)`` for a grid of ``M`` movements and ``C`` materials (38 with the defaults):
+
+    | index | observation |
+    |---|---|
+    | 0 .. 16 + M | NicoShake-v1's observation |
+    | 17 + M | room level in dBFS, -90 to 0 mapped to 0-1 (0 where not measured: this task's rooms are quiet) |
+    | 18 + M | cost per second, 0.005 to 0.5 on a log scale mapped to 0-1 |
+    | 19 + M .. 18 + M + C | the last shake's own log-probabilities (``info["shake_log_probs"]``), -30 to 0 mapped |
+    |  | to 0-1 (uniform before any shake) |
+
+    ``info["cost_per_second"]`` is the episode's cost. Actions, rewards, arguments and episode end are NicoShake-v1's;
+    ``cost_per_second`` is the median cost, ``cost_spread`` (decades, 0 to 2) its spread.
+
+    ## Version History
+
+    * v0 (current): initial version; simulator 7 and the shipped sensing core ``c87082015349446d``.
+    """
+
+    canonical_task = "NicoShake-v1"  # it replays the quiet task's canonical data
+
+    def __init__(self, *args, cost_spread: float = 0.5, **kwargs) -> None:
+        self.cost_spread = _number("cost_spread", cost_spread, 0.0, 2.0)
+        super().__init__(*args, **kwargs)
+        EzPickle.__init__(self, *args, cost_spread=cost_spread, **kwargs)
+
+    def _draw_conditions(self) -> None:
+        super()._draw_conditions()
+        u = float(self.np_random.uniform(-self.cost_spread, self.cost_spread)) if self.cost_spread else 0.0
+        self._cost = self.cost_per_second * 10.0 ** u
+
+    def _n_obs(self) -> int:
+        return super()._n_obs() + 2 + len(MATERIALS)
+
+    def _observe(self) -> np.ndarray:
+        evidence = 1.0 + np.maximum(self._shake_log_probs, -LOG_PROB_FLOOR) / LOG_PROB_FLOOR
+        obs = np.concatenate([super()._observe(), condition_obs(self._cost, math.nan), evidence], dtype=np.float32)
+        return np.clip(obs, 0.0, 1.0, out=obs)
