@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -17,8 +17,9 @@ __all__ = ["LoadedData", "load_clips"]
 
 @dataclass
 class LoadedData:
-    """Clips of a dataset folder, labels indexing ``labels``; ``capsules[i]`` and ``takes[i]`` are clip i's capsule
-    id and take (the manifest's ``handover``); ``target`` names what ``Clip.weight_g`` holds."""
+    """Clips of a dataset folder, labels indexing ``labels``; ``capsules[i]``, ``takes[i]`` and ``noise_gains[i]`` are
+    clip i's capsule id, take (the manifest's ``handover``) and the external noise mixed into it (NaN: none
+    recorded); ``target`` names what ``Clip.weight_g`` holds."""
 
     clips: list[Clip]
     labels: tuple[str, ...]
@@ -28,6 +29,7 @@ class LoadedData:
     sample_rate: int
     takes: list[int]
     target: Target
+    noise_gains: list[float] = field(default_factory=list)
 
 
 def load_clips(path: str | Path, labels: tuple[str, ...] | None = None) -> LoadedData:
@@ -60,4 +62,5 @@ def load_clips(path: str | Path, labels: tuple[str, ...] | None = None) -> Loade
     if len(rates) > 1:
         raise ValueError(f"{path}: clips at several sample rates {sorted(rates)}")
     rate = int(rates.pop()) if rates else int(ds.sample_rate or 48_000)
-    return LoadedData(clips, labels, capsules, sha, dict(ds.info), rate, [r.handover for r in ds.rows], ds.target)
+    return LoadedData(clips, labels, capsules, sha, dict(ds.info), rate, [r.handover for r in ds.rows], ds.target,
+                      [r.noise_gain for r in ds.rows])

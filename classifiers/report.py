@@ -3,10 +3,14 @@
 For the shipped core or ``--checkpoint PT`` (its own label set: the dataset's materials must be among them):
 accuracy, expected calibration error, target MAE and NLL after 1, 2, 4 and 8 shakes of one hand-over (8
 random orders per hand-over, movements mixed), and the table of accuracy per movement and shake count,
-where n shakes are n clips of ONE movement from ONE hand-over, as a fixed policy hears them. With ``--out``
-both go to ``report.json``: ``{"by_shakes": {"1": {...}, ...}, "by_movement": {"45deg-1.5Hz": {"1": accuracy,
-..., "8": ...}, ...}, "accumulation", "labels", "target", "data", "checkpoint"}``, where ``accumulation`` says
-whether accuracy ever falls by more than 0.02 from one shake count to the next, or ends below its start.
+where n shakes are n clips of ONE movement from ONE hand-over, as a fixed policy hears them. ``--gain-bands W``
+gives the same figures after 1, 2, 4 and 8 shakes per band of width W of the noise gain each hand-over was
+recorded at (``record --noise-gain``); ``--noise-gains LIST`` the accuracy and MAE after one shake with the
+paper's external noise mixed into every clip at each gain (as its Fig. 4). With ``--out`` all go to
+``report.json``: ``{"by_shakes": {"1": {...}, ...}, "by_movement": {"45deg-1.5Hz": {"1": accuracy, ..., "8": ...},
+...}, "accumulation", "by_gain_band", "by_noise_gain", "labels", "target", "data", "checkpoint"}``, where
+``accumulation`` says whether accuracy ever falls by more than 0.02 from one shake count to the next, or ends
+below its start.
 Use it on recordings of another seed (``data/benchmark``) or of the robot; the core's own training set is
 refused.
 """
@@ -16,14 +20,17 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from nico_shake_env.cli import ArgumentParser, at_least, int_list, refuses_bad_input
+import numpy as np
+
+from nico_shake_env.audio.mixing import ExternalNoise
+from nico_shake_env.cli import ArgumentParser, at_least, gain_list, int_list, refuses_bad_input
 
 from .clips import featurize
 from .data import load_clips
 from .sensing import DEFAULT_CHECKPOINT, SensingCore
 from .train_streaming import accuracy_by_movement, evaluate_streaming
 
-__all__ = ["MAX_DROP", "accumulation", "main", "movement_table"]
+__all__ = ["MAX_DROP", "accumulation", "by_gain_band", "by_noise_gain", "main", "movement_table"]
 
 MAX_DROP = 0.02  # evidence accumulates: accuracy may fall at most this much from one shake count to the next
 
@@ -59,6 +66,32 @@ def movement_table(by_movement: dict) -> str:
     return "\n".join(lines)
 
 
+def by_gain_band(core, data, width: float, ks) -> dict:
+    """:func:`evaluate_streaming`'s figures per band ``[i * width, (i + 1) * width)`` of the noise gain each clip
+    was recorded at: ``{"0.00-0.05": {str(k): {...}}, ...}``, the bands that hold clips, in order."""
+    gains = np.asarray(data.noise_gains, dtype=float)
+    if not np.isfinite(gains).any():
+        raise ValueError("--gain-bands: the dataset stores no noise gain per clip (record it with --noise-gain)")
+    bands = np.floor(gains / width + 1e-9).astype(int)
+    out = {}
+    for b in sorted(set(bands[np.isfinite(gains)].tolist())):
+        members = [c for c, m in zip(data.clips, bands == b, strict=True) if m]
+        out[f"{b * width:.2f}-{(b + 1) * width:.2f}"] = evaluate_streaming(core.model, members, core.features, ks=ks)
+    return out
+
+
+def by_noise_gain(core, data, gains, seed: int = 0) -> dict:
+    """Accuracy and target MAE after one shake with the paper's external noise mixed into every clip at each of
+    ``gains`` (one noise Generator from ``seed`` per gain): ``{"0.1": {"accuracy", "mae", "n"}, ...}``."""
+    out = {}
+    for g in gains:
+        noise, rng = ExternalNoise(g), np.random.default_rng(seed)
+        mixed = [c._replace(audio=noise.mix(c.audio, rng, data.sample_rate)) for c in data.clips]
+        r = evaluate_streaming(core.model, mixed, core.features, ks=(1,))["1"]
+        out[f"{g:g}"] = {"accuracy": r["accuracy"], "mae": r["weight_mae_g"], "n": r["n"]}
+    return out
+
+
 @refuses_bad_input
 def main(argv: list[str] | None = None) -> dict:
     ap = ArgumentParser(prog="python -m classifiers.report", description=__doc__.splitlines()[0])
@@ -67,6 +100,10 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--shakes", default="1,2,4,8", help="comma-separated numbers of shakes (default %(default)s)")
     ap.add_argument("--max-shakes", type=int, default=8,
                     help="the per-movement table's longest run (default %(default)s)")
+    ap.add_argument("--gain-bands", type=float, default=None, metavar="W",
+                    help="the figures per band of width W of each clip's recorded noise gain (e.g. 0.05)")
+    ap.add_argument("--noise-gains", default=None, metavar="LIST",
+                    help="one-shake accuracy and MAE with external noise mixed in at each gain (e.g. 0,0.05,0.1)")
     ap.add_argument("--out", type=Path, default=None, help="folder to write report.json into")
     args = ap.parse_args(argv)
     ks = tuple(int_list("--shakes", args.shakes))
@@ -96,9 +133,21 @@ def main(argv: list[str] | None = None) -> dict:
     grows = accumulation(by_movement)
     print(f"largest fall from one shake count to the next: {grows['max_drop']:.3f} ({grows['where']}); "
           f"ending below the start: {grows['ends_below_start'] or 'none'}")
+    bands = by_gain_band(core, data, args.gain_bands, ks) if args.gain_bands else None
+    if bands:
+        print("\nby recorded noise gain (accuracy / ECE after k shakes):\n| gain | "
+              + " | ".join(f"{k} shakes" for k in ks) + " |\n|---|" + "---|" * len(ks))
+        for band, row in bands.items():
+            print(f"| {band} | " + " | ".join(f"{row[str(k)]['accuracy']:.3f} / {row[str(k)]['ece']:.3f}"
+                                              if row[str(k)]["n"] else "" for k in ks) + " |")
+    noisy = by_noise_gain(core, data, gain_list("--noise-gains", args.noise_gains)) if args.noise_gains else None
+    if noisy:
+        print(f"\none shake with external noise mixed in:\n| gain | accuracy | {data.target.name} MAE ({unit}) |\n"
+              "|---|---|---|\n" + "\n".join(f"| {g} | {r['accuracy']:.3f} | {r['mae']:.2f} |"
+                                             for g, r in noisy.items()))
     report = {"data": str(args.data), "checkpoint": str(args.checkpoint or DEFAULT_CHECKPOINT),
               "labels": list(core.labels), "target": data.target.to_dict(), "by_shakes": by_shakes,
-              "by_movement": by_movement, "accumulation": grows}
+              "by_movement": by_movement, "accumulation": grows, "by_gain_band": bands, "by_noise_gain": noisy}
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "report.json").write_text(json.dumps(report, indent=2) + "\n")

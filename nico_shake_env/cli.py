@@ -17,8 +17,8 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["INPUT_ERRORS", "ArgumentParser", "add_json_option", "at_least", "int_list", "refuses_bad_input",
-           "write_json"]
+__all__ = ["INPUT_ERRORS", "ArgumentParser", "add_json_option", "at_least", "gain_list", "int_list",
+           "refuses_bad_input", "write_json"]
 
 INPUT_ERRORS = (ValueError, OSError)
 
@@ -47,6 +47,17 @@ def int_list(option: str, text: str, minimum: int = 1) -> list[int]:
     if not all(re.fullmatch(r"[+]?[0-9]+", t) and int(t) >= minimum for t in items):
         raise ValueError(f"{option} must be comma-separated integers >= {minimum}, got {text!r}")
     return [int(t) for t in items]
+
+
+def gain_list(option: str, text: str) -> list[float]:
+    """A comma-separated list of noise gains, each in [0, 1] (``"0,0.05,0.1"``), refused naming ``option``."""
+    try:
+        gains = [float(t) for t in str(text).split(",")]
+    except ValueError:
+        gains = []
+    if not gains or not all(0.0 <= g <= 1.0 for g in gains):
+        raise ValueError(f"{option} takes comma-separated gains in [0, 1], e.g. 0,0.05,0.1; got {text!r}")
+    return gains
 
 
 def refuses_bad_input(main: Callable) -> Callable:

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from .audio.mixing import ExternalNoise, room_level_dbfs
 from .backends import make_backend
 from .capsules import CAPSULES, MATERIALS, get_capsule
 from .cli import ArgumentParser, at_least, refuses_bad_input
@@ -76,23 +77,36 @@ def plan_episodes(protocol: str, capsule_ids: Sequence[str], *, shakes: int | No
 
 
 _BACKEND = None  # one backend per worker process, reused across episodes
+_NOISE = ExternalNoise()  # the external noise the recorder mixes in, per worker process
+NOISE_STREAM = 1  # a hand-over's noise Generator: default_rng([seed, capsule_index, handover, NOISE_STREAM])
 
 
-def _run_episode(job: tuple[str, dict, Episode, int, float | None]) -> list[tuple[int, np.ndarray]]:
-    """Shake one episode: [(shake_index, audio (samples, 2))], clips trimmed to ``clip_s`` if given."""
+def _run_episode(job: tuple) -> tuple[list[tuple[int, np.ndarray]], dict]:
+    """Shake one episode: ([(shake_index, audio (samples, 2))], its rows' noise fields), clips trimmed to ``clip_s``
+    if given. With a noise range (low, high), the hand-over's gain g is drawn from its own noise Generator, the
+    room heard before the first shake (:func:`~nico_shake_env.audio.mixing.room_level_dbfs`), and every clip mixed
+    with external noise at g after the backend made it (the paper's mixing), so the shakes are those of the
+    recording without noise."""
     global _BACKEND
-    backend_name, options, episode, seed, clip_s = job
+    backend_name, options, episode, seed, clip_s, noise_range = job
     if _BACKEND is None:
         _BACKEND = make_backend(backend_name, **options)
     capsule_index = next(i for i, c in enumerate(CAPSULES) if c.id == episode.capsule_id)
     _BACKEND.load(episode.capsule_id, rng=np.random.default_rng([seed, capsule_index, episode.handover]))
+    fields = {}
+    if noise_range is not None:
+        noise_rng = np.random.default_rng([seed, capsule_index, episode.handover, NOISE_STREAM])
+        _NOISE.gain = float(noise_rng.uniform(*noise_range))
+        fields = {"noise_gain": _NOISE.gain, "room_level_dbfs": room_level_dbfs(_NOISE, noise_rng)}
     clips = []
     for i, command in enumerate(episode.commands):
         audio = _BACKEND.shake(command).audio
         if clip_s:
             audio = loudest_window(audio, int(round(clip_s * _BACKEND.sample_rate)))
+        if noise_range is not None:
+            audio = _NOISE.mix(audio, noise_rng, _BACKEND.sample_rate)
         clips.append((i, audio))
-    return clips
+    return clips, fields
 
 
 def record(
@@ -110,6 +124,7 @@ def record(
     executor: str = "local",
     ray_address: str | None = None,
     stop=None,
+    noise_gain: tuple[float, float] | None = None,
 ) -> Path:
     """Record (or resume recording) a dataset into ``out``; returns ``out``.
 
@@ -118,13 +133,19 @@ def record(
     run on ``workers`` local processes or, with ``executor="ray"``, as Ray tasks (``ray_address``: a running
     cluster); either way this process writes their clips in the plan's order, so the files do not depend on it.
     ``stop`` (a ``threading`` or ``multiprocessing`` Event): once set, recording ends after the hand-over being written;
-    with one worker nothing more is simulated, and a later call resumes the rest.
+    with one worker nothing more is simulated, and a later call resumes the rest. ``noise_gain`` (low, high): each
+    hand-over in a room of its own, external noise at a gain drawn uniformly from it mixed into its clips, the gain
+    and the room's level stored in its rows (``noise_gain``, ``room_level_dbfs``).
     """
     global _BACKEND
     for name, value, least in (("shakes", shakes, 1), ("handovers", handovers, 1), ("seed", seed, 0),
                                ("workers", workers, 1)):
         if value is not None or name != "shakes":
             at_least(name, value, least)
+    if noise_gain is not None:
+        noise_gain = tuple(float(g) for g in noise_gain)
+        if len(noise_gain) != 2 or not 0.0 <= noise_gain[0] <= noise_gain[1] <= 1.0:
+            raise ValueError(f"noise_gain (--noise-gain LOW HIGH) must be 0 <= low <= high <= 1, got {noise_gain}")
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
     if backend == "nico" and (workers > 1 or executor != "local"):
@@ -152,14 +173,15 @@ def record(
         "handover_order": episodes[0].order if episodes else [],
         "materials": list(MATERIALS),
         "physics": "every clip has its own physics (no event list is re-rendered)",
+        "noise_gain": None if noise_gain is None else list(noise_gain),
         "record_command": record_command(backend=backend, protocol=protocol, capsules=capsule_ids, shakes=shakes,
-                                         handovers=handovers, seed=seed),
+                                         handovers=handovers, seed=seed, noise_gain=noise_gain),
     }, is_planned={e.clip_id(i) for e in episodes for i in range(len(e.commands))}.__contains__)
     todo = [e for e in episodes if any(e.clip_id(i) not in writer.done for i in range(len(e.commands)))]
-    jobs = [(backend, options, e, seed, clip_s) for e in todo]
+    jobs = [(backend, options, e, seed, clip_s, noise_gain) for e in todo]
     bar = tqdm(total=sum(len(e.commands) for e in todo), desc="recording", unit="clip", disable=not progress)
     finished = ordered_map(_run_episode, jobs, workers=workers, executor=executor, address=ray_address)
-    for episode, clips in zip(todo, finished, strict=True):
+    for episode, (clips, noise_fields) in zip(todo, finished, strict=True):
         capsule = get_capsule(episode.capsule_id)
         for i, audio in clips:
             clip_id = episode.clip_id(i)
@@ -168,7 +190,7 @@ def record(
                 writer.add(audio, settings.sample_rate, clip_id=clip_id, capsule_id=capsule.id,
                            material=capsule.material, weight_g=capsule.weight_g, handover=episode.handover,
                            shake_index=i, angle_deg=command.angle_deg, frequency_hz=command.frequency_hz,
-                           backend=backend, group=episode.group)
+                           backend=backend, group=episode.group, **noise_fields)
             bar.update()
         if stop is not None and stop.is_set():
             break
@@ -179,14 +201,14 @@ def record(
 
 
 def record_command(*, backend: str, protocol: str, capsules: Sequence[str], shakes: int | None, handovers: int,
-                   seed: int) -> str:
+                   seed: int, noise_gain: tuple[float, float] | None = None) -> str:
     """The command line that records these clips again (``dataset.json``'s ``record_command``; the robot's cannot
     be made again, only recorded anew)."""
     every = [c.id for c in CAPSULES]
     parts = ["python -m nico_shake_env.record", f"--backend {backend}", f"--protocol {protocol}",
              *([] if list(capsules) == every else [f"--capsules {','.join(capsules)}"]),
              *([] if shakes is None else [f"--shakes {shakes}"]), f"--handovers {handovers}", f"--seed {seed}",
-             "--out DIR"]
+             *([] if noise_gain is None else [f"--noise-gain {noise_gain[0]:g} {noise_gain[1]:g}"]), "--out DIR"]
     return " ".join(parts)
 
 
@@ -233,6 +255,9 @@ def main(argv: list[str] | None = None) -> Path:
     parser.add_argument("--executor", default="local", choices=EXECUTORS,
                         help="local processes, or Ray tasks (pip install 'nico-shake[scale]')")
     parser.add_argument("--ray-address", default=None, help="a running Ray cluster (default: start Ray here)")
+    parser.add_argument("--noise-gain", type=float, nargs=2, default=None, metavar=("LOW", "HIGH"),
+                        help="each hand-over in a room of its own: external noise at a gain drawn from [LOW, HIGH] "
+                             "mixed into its clips (the paper's mixing), stored per row with the room's level")
     parser.add_argument("--no-progress", action="store_true")
     parser.add_argument("--dummy-io", action="store_true", help="nico: the dry run, pypot's dummy controller")
     parser.add_argument("--audio-file", type=Path, default=None, help="nico: ears fed from this file (dry run)")
@@ -250,7 +275,8 @@ def main(argv: list[str] | None = None) -> Path:
     out = record(args.out, backend=args.backend, protocol=args.protocol,
                  capsules=capsules, shakes=args.shakes,
                  handovers=args.handovers, seed=args.seed, workers=args.workers, progress=not args.no_progress,
-                 backend_options=options, executor=args.executor, ray_address=args.ray_address)
+                 backend_options=options, executor=args.executor, ray_address=args.ray_address,
+                 noise_gain=args.noise_gain)
     print(f"dataset in {out}")
     return out
 

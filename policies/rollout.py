@@ -15,7 +15,7 @@ __all__ = ["ROBOT_KNOWS", "Episode", "robot_view", "rollout", "rollout_one_movem
 # so far and what that cost; the
 # true material, capsule, weight, hand-over and noise go only to oracles and to the scorer
 ROBOT_KNOWS = ("shakes", "seconds", "cost_per_second", "probs", "predicted_material", "predicted_weight_g",
-               "weight_std_g", "shake_log_probs", "shakes_clipped", "reward_shake")
+               "weight_std_g", "shake_log_probs", "room_level_dbfs", "shakes_clipped", "reward_shake")
 
 
 @dataclass(frozen=True)

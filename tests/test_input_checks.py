@@ -351,7 +351,7 @@ def test_a_dataset_that_is_not_a_path_is_refused_naming_the_argument():
     (["--model", "nonexist.zip"], r"--model nonexist.zip: no such file"),
     (["--episodes-per-handover", "0"], r"--episodes-per-handover must be an integer >= 1, got 0"),
     (["--episodes-per-handover", "-1"], r"--episodes-per-handover must be an integer >= 1, got -1"),
-    (["--noise-gains", "x"], r"--noise-gains takes comma-separated numbers.*got 'x'"),
+    (["--noise-gains", "x"], r"--noise-gains takes comma-separated gains in \[0, 1\].*got 'x'"),
     (["--env-kwargs", "shakebudget=3"], r"--env-kwargs \['shakebudget'\]: not arguments of NicoShake-v1; it takes "
                                         r"backend, .*shake_budget"),
 ])

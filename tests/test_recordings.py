@@ -152,6 +152,37 @@ def test_replay_mixes_external_noise(small):
     assert not np.array_equal(a, b) and np.isfinite(b).all()
 
 
+def test_each_hand_over_in_a_room_of_its_own_is_the_quiet_recording_with_noise_at_its_gain(small, tmp_path):
+    noisy = record_main(["--out", str(tmp_path / "noisy"), "--capsules", CAPSULES, "--shakes", "4", "--no-progress",
+                         "--noise-gain", "0", "0.2"])
+    quiet, noisy = open_dataset(small), open_dataset(noisy)
+    assert noisy.info["noise_gain"] == [0.0, 0.2] and "--noise-gain 0 0.2" in noisy.info["record_command"]
+    gains = {}
+    assert len(quiet.rows) == len(noisy.rows)
+    for i, n in enumerate(noisy.rows):
+        g = gains.setdefault(n.group, n.noise_gain)
+        assert n.noise_gain == g and 0 < g < 0.2  # one gain per hand-over
+        assert n.room_level_dbfs == pytest.approx(20 * np.log10(0.1 * g), abs=1e-3)  # noise at -20 dBFS, times g
+        x, y = quiet.audio(i), noisy.audio(i)
+        rest = y - (1 - g) * x  # the paper's mixing: (1 - g) signal + g noise at the signal's RMS
+        assert np.sqrt(np.mean(rest ** 2)) == pytest.approx(g * np.sqrt(np.mean(x ** 2)), rel=1e-3)
+        assert abs(np.corrcoef(rest.ravel(), x.ravel())[0, 1]) < 0.2  # what was added is not the shake
+    assert len(set(gains.values())) == len(gains) == 4
+    assert all(np.isnan(r.noise_gain) for r in quiet.rows)
+    with pytest.raises(SystemExit):
+        record_main(["--out", str(tmp_path / "bad"), "--noise-gain", "0.3", "0.1", "--no-progress"])
+    from classifiers.report import main as report_main
+
+    report = report_main(["--data", str(tmp_path / "noisy"), "--gain-bands", "0.05", "--noise-gains", "0,0.3"])
+    bands = report["by_gain_band"]  # a band per recorded gain's, each hand-over's sequences in one
+    assert set(bands) == {f"{int(g / 0.05) * 0.05:.2f}-{int(g / 0.05) * 0.05 + 0.05:.2f}" for g in gains.values()}
+    assert sum(b["1"]["n"] for b in bands.values()) == report["by_shakes"]["1"]["n"]
+    assert report["by_noise_gain"]["0"]["accuracy"] == report["by_shakes"]["1"]["accuracy"]  # gain 0 mixes nothing
+    assert set(report["by_noise_gain"]) == {"0", "0.3"}
+    with pytest.raises(SystemExit):
+        report_main(["--data", str(small), "--gain-bands", "0.05"])  # no gain recorded
+
+
 def _damaged(small, tmp_path, damage):
     root = tmp_path / "ds"
     shutil.copytree(small, root)

@@ -15,7 +15,7 @@ from ..package_data import asset_path
 from ..recording import SAMPLE_RATE  # of the shipped noise clips and of NoiseBank's output
 from .resample import resample
 
-__all__ = ["SILENT_REFERENCE_RMS", "ExternalNoise", "NoiseBank", "mix_external"]
+__all__ = ["ROOM_LISTEN_S", "SILENT_REFERENCE_RMS", "ExternalNoise", "NoiseBank", "mix_external", "room_level_dbfs"]
 
 SILENT_REFERENCE_RMS = 0.1
 """RMS (-20 dBFS) that :func:`mix_external` scales the noise to when the signal is silent."""
@@ -87,6 +87,17 @@ class ExternalNoise:
         if sample_rate != SAMPLE_RATE:
             raise ValueError(f"external noise is mixed at {SAMPLE_RATE} Hz; this audio is at {sample_rate} Hz")
         return mix_external(audio, self._bank.sample(len(audio), rng), self._gain)
+
+
+ROOM_LISTEN_S = 0.5  # the robot listens to the room this long before the first shake
+
+
+def room_level_dbfs(noise: ExternalNoise, rng: np.random.Generator) -> float:
+    """The level (dBFS, of the RMS over both ears) of :data:`ROOM_LISTEN_S` seconds of the room with nothing shaken:
+    silence with ``noise`` mixed in at its gain (``-inf`` at gain 0)."""
+    quiet = np.zeros((int(ROOM_LISTEN_S * SAMPLE_RATE), 2), dtype=np.float32)
+    rms = _rms(noise.mix(quiet, rng, SAMPLE_RATE))
+    return 20.0 * float(np.log10(rms)) if rms > 0 else -np.inf
 
 
 def _load_clip(path: Path) -> np.ndarray:

@@ -149,6 +149,12 @@ class ReplayBackend:
         self._unused = {}
         self._nearest: dict[tuple[float, float], tuple[float, float]] = {}
 
+    def recorded_room(self) -> tuple[float, float]:
+        """The loaded hand-over's room as recorded (``noise_gain``, ``room_level_dbfs`` of its rows; NaN where not
+        stored)."""
+        row = self.dataset.rows[self._by_capsule[self._capsule][self.handover][0]]
+        return row.noise_gain, row.room_level_dbfs
+
     def _handovers(self, capsule_id: str) -> list[int]:
         if capsule_id not in self._by_capsule:
             raise ValueError(f"dataset {self.dataset.root} has no clips of capsule {capsule_id!r}; it holds: "

@@ -9,11 +9,14 @@ import math
 import numpy as np
 from gymnasium.utils import EzPickle
 
+from ..audio.mixing import ExternalNoise, room_level_dbfs
+from ..backends import ReplayBackend
 from ..capsules import MATERIALS
 from .shake_v0 import _number
 from .shake_v1 import NicoShakeEnvV1
 
-__all__ = ["COST_RANGE", "LOG_PROB_FLOOR", "ROOM_LEVEL_RANGE_DBFS", "NicoShakeHurriedEnv", "condition_obs"]
+__all__ = ["COST_RANGE", "LOG_PROB_FLOOR", "ROOM_LEVEL_RANGE_DBFS", "ConditionedShakeEnv", "NicoShakeHurriedEnv",
+           "condition_obs"]
 
 COST_RANGE = (0.005, 0.5)  # cost per second observed on a log scale over this range
 ROOM_LEVEL_RANGE_DBFS = (-90.0, 0.0)  # room level observed over this range; 0 where the room was not measured
@@ -28,7 +31,56 @@ def condition_obs(cost_per_second: float, room_level_dbfs: float) -> tuple[float
     return level, cost
 
 
-class NicoShakeHurriedEnv(NicoShakeEnvV1):
+class ConditionedShakeEnv(NicoShakeEnvV1):
+    """NicoShake-v1 whose conditions may change from episode to episode, observed: the room's level, heard before
+    the first shake, and the cost per second, drawn at reset as ``cost_per_second * 10**u``,
+    ``u ~ U[-cost_spread, cost_spread]``; with the last shake's own log-probabilities. The ids' classes below set
+    what changes; see :class:`NicoShakeHurriedEnv` for the observation."""
+
+    def __init__(self, *args, cost_spread: float = 0.0, **kwargs) -> None:
+        self.cost_spread = _number("cost_spread", cost_spread, 0.0, 2.0)
+        self._room_level = math.nan
+        super().__init__(*args, **kwargs)
+        EzPickle.__init__(self, *args, cost_spread=cost_spread, **kwargs)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed, options=options)
+        self._noise_gain, self._room_level = self._hear_room()
+        return self._observe(), self._info({}, self._capsule_id_loaded())
+
+    def _draw_conditions(self) -> None:
+        super()._draw_conditions()
+        u = float(self.np_random.uniform(-self.cost_spread, self.cost_spread)) if self.cost_spread else 0.0
+        self._cost = self.cost_per_second * 10.0 ** u
+        self._room_level = math.nan
+
+    def _hear_room(self) -> tuple[float, float]:
+        """The episode's (noise gain, room level in dBFS): as recorded with a replayed hand-over that mixes no noise
+        of its own (gain 0 and -inf, no external noise, where a recording stored none), else the external noise the
+        backend mixes in, listened to with ``np_random`` (:func:`~nico_shake_env.audio.mixing.room_level_dbfs`; NaN,
+        not measured, on a backend that mixes none: the robot)."""
+        noise = getattr(self.backend, "noise", None)
+        if isinstance(self.backend, ReplayBackend) and noise.gain == 0:
+            gain, level = self.backend.recorded_room()
+            return (0.0, -math.inf) if math.isnan(gain) else (gain, level)
+        if not isinstance(noise, ExternalNoise):
+            return self._noise_gain, math.nan
+        return self._noise_gain, room_level_dbfs(noise, self.np_random)
+
+    def _info(self, terms: dict, capsule_id: str) -> dict:
+        return {**super()._info(terms, capsule_id), "room_level_dbfs": self._room_level}
+
+    def _n_obs(self) -> int:
+        return super()._n_obs() + 2 + len(MATERIALS)
+
+    def _observe(self) -> np.ndarray:
+        evidence = 1.0 + np.maximum(self._shake_log_probs, -LOG_PROB_FLOOR) / LOG_PROB_FLOOR
+        obs = np.concatenate([super()._observe(), condition_obs(self._cost, self._room_level), evidence],
+                             dtype=np.float32)
+        return np.clip(obs, 0.0, 1.0, out=obs)
+
+
+class NicoShakeHurriedEnv(ConditionedShakeEnv):
     """
     ## Description
 
@@ -44,13 +96,13 @@ class NicoShakeHurriedEnv(NicoShakeEnvV1):
     | index | observation |
     |---|---|
     | 0 .. 16 + M | NicoShake-v1's observation |
-    | 17 + M | room level in dBFS, -90 to 0 mapped to 0-1 (0 where not measured: this task's rooms are quiet) |
+    | 17 + M | room level in dBFS, -90 to 0 mapped to 0-1 (0 with no external noise: this task's rooms are quiet) |
     | 18 + M | cost per second, 0.005 to 0.5 on a log scale mapped to 0-1 |
     | 19 + M .. 18 + M + C | the last shake's own log-probabilities (``info["shake_log_probs"]``), -30 to 0 mapped |
     |  | to 0-1 (uniform before any shake) |
 
-    ``info["cost_per_second"]`` is the episode's cost. Actions, rewards, arguments and episode end are NicoShake-v1's;
-    ``cost_per_second`` is the median cost, ``cost_spread`` (decades, 0 to 2) its spread.
+    ``info`` adds the episode's ``cost_per_second`` and ``room_level_dbfs``. Actions, rewards, arguments and episode
+    end are NicoShake-v1's; ``cost_per_second`` is the median cost, ``cost_spread`` (decades, 0 to 2) its spread.
 
     ## Version History
 
@@ -60,19 +112,4 @@ class NicoShakeHurriedEnv(NicoShakeEnvV1):
     canonical_task = "NicoShake-v1"  # it replays the quiet task's canonical data
 
     def __init__(self, *args, cost_spread: float = 0.5, **kwargs) -> None:
-        self.cost_spread = _number("cost_spread", cost_spread, 0.0, 2.0)
-        super().__init__(*args, **kwargs)
-        EzPickle.__init__(self, *args, cost_spread=cost_spread, **kwargs)
-
-    def _draw_conditions(self) -> None:
-        super()._draw_conditions()
-        u = float(self.np_random.uniform(-self.cost_spread, self.cost_spread)) if self.cost_spread else 0.0
-        self._cost = self.cost_per_second * 10.0 ** u
-
-    def _n_obs(self) -> int:
-        return super()._n_obs() + 2 + len(MATERIALS)
-
-    def _observe(self) -> np.ndarray:
-        evidence = 1.0 + np.maximum(self._shake_log_probs, -LOG_PROB_FLOOR) / LOG_PROB_FLOOR
-        obs = np.concatenate([super()._observe(), condition_obs(self._cost, math.nan), evidence], dtype=np.float32)
-        return np.clip(obs, 0.0, 1.0, out=obs)
+        super().__init__(*args, cost_spread=cost_spread, **kwargs)

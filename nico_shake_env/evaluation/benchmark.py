@@ -1,16 +1,17 @@
 """``python evaluate.py --model PATH --out DIR``: the learned policy against every rule, on the same episodes.
 
-Two canonical datasets (:mod:`nico_shake_env.jobs.data`, shipped as shake embeddings) play two parts:
+The task's canonical datasets (:mod:`nico_shake_env.jobs.data`, shipped as shake embeddings) play two parts:
 
 - the **agent's training data** choose: the information-gain policy's confusion models are fitted there, the rule
   per fill heard picks its rules there, and the "best rule" is the rule with the highest mean return there;
 - the **benchmark data** (clips neither the sensing core nor the agent heard) only measure: every policy plays
   the same episodes, each recorded hand-over of each capsule ``--episodes-per-handover`` times with its seeds.
 
-The rules are fixed ``n`` shakes (1 .. budget), a belief threshold ``tau`` and NICO's vote rule, each at every
-movement of the grid (``fixed-3@45deg-1.5Hz``), greedy information gain (``infogain``), the rule per fill heard
-(``fill-rules``: one shake as the best of those rules, then the rule chosen for the material it names) and random
-(:mod:`.baselines`).
+The rules are fixed ``n`` shakes (1 .. budget), a belief threshold ``tau``, a probability ratio stop, NICO's vote
+rule and its rounds rule, each at every movement of the grid (``fixed-3@45deg-1.5Hz``), greedy information gain
+(``infogain``), the rule per fill heard (``fill-rules``: one shake as the best of those rules, then the rule chosen
+for the material it names), on a task whose cost changes the rule per cost bin (its bins counted on the validation
+data) and random (:mod:`.baselines`).
 For the learned policy, ``paired`` holds its mean difference of return and of accuracy against each of them with
 a paired bootstrap 95 % interval that resamples whole hand-overs within each capsule (:mod:`nico_shake_env.stats`).
 
@@ -29,10 +30,9 @@ import torch
 from policies.learned import model_config
 
 from .. import DEFAULT_ENV_ID
-from ..cli import ArgumentParser
+from ..cli import ArgumentParser, gain_list
 from ..jobs.cli import parse_pairs
-from ..jobs.data import TASK
-from ..package_data import canonical_path
+from ..jobs.data import TASK, data_path
 from .analyses import analyse, choose_rules
 from .play import measure
 from .report import markdown, write
@@ -58,7 +58,7 @@ def agent_env_kwargs(model: Path | None) -> dict:
     return {"env_id": f"nico_shake_env:{env_id}", **kept}
 
 
-_NICO_IDS = tuple(sorted(i for i in gym.registry if i.startswith("NicoShake-")))
+_NICO_IDS = tuple(sorted(i for i in gym.registry if i.startswith("NicoShake")))
 
 
 def _check_task(task: dict) -> None:
@@ -71,13 +71,6 @@ def _check_task(task: dict) -> None:
     taken = [name for name in inspect.signature(env_class(env_id)).parameters if name != "self"]
     if unknown := [k for k in task if k != "env_id" and k not in taken]:
         raise ValueError(f"--env-kwargs {unknown}: not arguments of {env_id}; it takes {', '.join(taken)}")
-
-
-def _gains(text: str) -> list[float]:
-    try:
-        return [float(g) for g in text.split(",")]
-    except ValueError:
-        raise ValueError(f"--noise-gains takes comma-separated numbers, e.g. 0,0.05,0.1; got {text!r}") from None
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -105,18 +98,20 @@ def main(argv: list[str] | None = None) -> dict:
         raise ValueError(f"--out {args.out} is a file; it must be a folder (or a new one)")
     if args.episodes_per_handover < 1:
         raise ValueError(f"--episodes-per-handover must be an integer >= 1, got {args.episodes_per_handover}")
-    gains = _gains(args.noise_gains)
+    gains = gain_list("--noise-gains", args.noise_gains)
     task = {**agent_env_kwargs(args.model), **parse_pairs(args.env_kwargs)}
     _check_task(task)
     torch.set_num_threads(1)
-    data = args.dataset or canonical_path(TASK, "benchmark")
-    agent_data = args.agent_data or canonical_path(TASK, "agent-train")
+    env_id = str(task.get("env_id", TASK)).removeprefix("nico_shake_env:")
+    data = args.dataset or data_path(env_id, "benchmark")
+    agent_data = args.agent_data or data_path(env_id, "agent-train")
     capsules = args.capsules.split(",") if args.capsules else None
     models = {"learned": args.model} if args.model is not None else {}
     results = {}
     for gain in gains:
         common = {"noise_gain": gain, "capsules": capsules, "episodes": args.episodes_per_handover}
-        confusions, best_rule = choose_rules(agent_data, task, seed=args.seed + 1, **common)
+        confusions, best_rule = choose_rules(agent_data, task, seed=args.seed + 1,
+                                             validation_data=data_path(env_id, "validation"), **common)
         rows, runs, plan = measure(data, agent_data, task, confusions, best_rule, models, seed=args.seed,
                                    trust=args.trust_pickles, **common)
         result, runs = analyse(rows, runs, plan, best_rule, learned="learned" if models else None, noise_gain=gain,
