@@ -23,4 +23,19 @@ NicoShake-v1: &nicoshake
     cost_per_second: 0.05
 
 NicoShake-v0: *nicoshake
-NicoShakeHurried-v0: *nicoshake  # until tuned on its own validation data
+NicoShakeHurried-v0:
+  <<: *nicoshake
+  # chosen on the canonical validation data at this task's costs by `python -m nico_shake_env.jobs.search
+  # --task NicoShakeHurried-v0 --algo dqn --trials 8 --timesteps 50000 --confirm 2 --confirm-seeds 2`
+  # (results/leaderboard/NicoShakeHurried-v0/search/dqn.json): its trial 3, whose 2 new agents returned
+  # 0.705 and 0.721 there (trial 0, the other confirmed, 0.691 and 0.702)
+  learning_rate: 0.00239
+  gamma: 0.99
+  batch_size: 128
+  buffer_size: 50000
+  learning_starts: 500
+  train_freq: 8
+  target_update_interval: 500
+  exploration_fraction: 0.3447029234704934
+  exploration_final_eps: 0.1
+  policy_kwargs: "dict(net_arch=[64, 64])"

@@ -25,4 +25,18 @@ NicoShake-v1: &nicoshake
     cost_per_second: 0.05
 
 NicoShake-v0: *nicoshake
-NicoShakeHurried-v0: *nicoshake  # until tuned on its own validation data
+NicoShakeHurried-v0:
+  <<: *nicoshake
+  # chosen on the canonical validation data at this task's costs by `python -m nico_shake_env.jobs.search
+  # --task NicoShakeHurried-v0 --algo ppo --trials 8 --timesteps 50000 --confirm 2 --confirm-seeds 2`
+  # (results/leaderboard/NicoShakeHurried-v0/search/ppo.json): its trial 4, whose 2 new agents returned
+  # 0.709 and 0.750 there (trial 5, the other confirmed, 0.750 and 0.690)
+  learning_rate: lin_0.00127
+  gamma: 0.9
+  ent_coef: 0.00024136229178056752
+  gae_lambda: 0.95
+  policy_kwargs: "dict(net_arch=[64, 64])"
+  n_steps: 256
+  batch_size: 64
+  n_epochs: 3
+  clip_range: 0.2

@@ -21,4 +21,18 @@ NicoShake-v1: &nicoshake
     cost_per_second: 0.05
 
 NicoShake-v0: *nicoshake
-NicoShakeHurried-v0: *nicoshake  # until tuned on its own validation data
+NicoShakeHurried-v0:
+  <<: *nicoshake
+  # chosen on the canonical validation data at this task's costs by `python -m nico_shake_env.jobs.search
+  # --task NicoShakeHurried-v0 --algo recurrent-ppo --trials 8 --timesteps 50000 --confirm 2 --confirm-seeds 2`
+  # (results/leaderboard/NicoShakeHurried-v0/search/recurrent-ppo.json): its trial 2, whose 2 new agents returned
+  # 0.727 and 0.703 there (trial 3, the other confirmed, 0.712 and 0.716)
+  learning_rate: lin_0.00154
+  gamma: 0.9
+  ent_coef: 0.016593599669624363
+  gae_lambda: 0.8
+  policy_kwargs: "dict(lstm_hidden_size=128)"
+  n_steps: 128
+  batch_size: 128
+  n_epochs: 3
+  clip_range: 0.3
