@@ -151,19 +151,19 @@ def _groups(plan: list[list]) -> tuple[list, list]:
 
 
 def _baseline_row(task: str, name: str, kind: str, cols: dict, plan: list, chosen: str, bench: dict,
-                  rule: dict | None = None) -> dict:
-    """A rule's (or an oracle's) row; with ``rule`` (the chosen rule's columns), its paired difference from it."""
+                  rule: dict) -> dict:
+    """A rule's (or an oracle's) row, with its paired difference from ``rule`` (the chosen rule's columns)."""
     groups, strata = _groups(plan)
     ret = np.asarray(cols["ret"], dtype=float)
     mean, ci = paired_bootstrap(ret, groups, strata)
-    diff = paired_bootstrap(ret - np.asarray(rule["ret"], dtype=float), groups, strata) if rule else (None, None)
+    diff = paired_bootstrap(ret - np.asarray(rule["ret"], dtype=float), groups, strata)
     correct = int(np.sum(cols["correct"]))
     return {"task": task, "policy": name, "algo": None, "kind": kind, "seeds": 1, "n_timesteps": None,
             "mean_return": mean, "mean_return_ci95": list(ci), "iqm_return": mean, "iqm_return_ci95": list(ci),
             "accuracy": correct / len(ret), "accuracy_ci95": list(wilson_interval(correct, len(ret))),
             "mean_shakes": float(np.mean(cols["shakes"])), "mean_seconds": float(np.mean(cols["seconds"])),
-            "episodes": len(ret), "chosen_rule": name == chosen, "vs_rule": chosen if rule else None,
-            "return_diff": diff[0], "return_diff_ci95": None if rule is None else list(diff[1]), **bench}
+            "episodes": len(ret), "chosen_rule": name == chosen, "vs_rule": chosen, "return_diff": diff[0],
+            "return_diff_ci95": list(diff[1]), **bench}
 
 
 def _learned_row(task: str, algo: str, seeds: list[dict], rule: dict, plan: list, chosen: str, bench: dict) -> dict:
@@ -215,7 +215,7 @@ def leaderboard_rows(results: Path = RESULTS) -> list[dict]:
         task, plan, chosen = base["task"], base["plan"], base["chosen_rule"]["name"]
         bench = {k: base[k] for k in ("benchmark", "benchmark_manifest_sha256")}
         for name, p in base["policies"].items():
-            rows.append(_baseline_row(task, name, p["kind"], p, plan, chosen, bench))
+            rows.append(_baseline_row(task, name, p["kind"], p, plan, chosen, bench, base["policies"][chosen]))
         rows.append(_baseline_row(task, "fill-oracle", "oracle", _oracle(base), plan, chosen, bench,
                                   base["policies"][chosen]))
         for folder in sorted(p for p in base_file.parent.iterdir() if p.is_dir()):
@@ -225,10 +225,13 @@ def leaderboard_rows(results: Path = RESULTS) -> list[dict]:
     return rows
 
 
-def _page(rows: list[dict], results: Path) -> str:
+def _page(rows: list[dict], results: Path, claimed: dict) -> str:
     def ci(r, key):
         lo, hi = r[f"{key}_ci95"]
         return f"{r[key]:.3f} [{lo:.3f}, {hi:.3f}]"
+
+    def diff(value, interval):
+        return f"{value:+.3f} [{interval[0]:+.3f}, {interval[1]:+.3f}]"
 
     out = ["# Leaderboard", "",
            "Every policy on the canonical benchmark, the same episodes for all; made by "
@@ -245,28 +248,43 @@ def _page(rows: list[dict], results: Path) -> str:
                 "| policy | algo | seeds | steps | return [95 % CI] | IQM [95 % CI] | accuracy [95 % CI] | shakes | "
                 "seconds | minus the chosen rule [95 % CI] |", "|---|---|---|---|---|---|---|---|---|---|"]
         for r in learned:
-            lo, hi = r["return_diff_ci95"]
             out.append(f"| {r['policy']} | {r['algo']} | {r['seeds']} | {r['n_timesteps']:,} | "
                        f"{ci(r, 'mean_return')} | {ci(r, 'iqm_return')} | {ci(r, 'accuracy')} | "
-                       f"{r['mean_shakes']:.2f} | {r['mean_seconds']:.2f} | {r['return_diff']:+.3f} "
-                       f"[{lo:+.3f}, {hi:+.3f}] |")
+                       f"{r['mean_shakes']:.2f} | {r['mean_seconds']:.2f} | "
+                       f"{diff(r['return_diff'], r['return_diff_ci95'])} |")
         best = {}
         for r in mine:
             if r["kind"] != "learned" and (r["kind"] not in best or r["mean_return"] > best[r["kind"]]["mean_return"]):
                 best[r["kind"]] = r
-        for r in sorted(best.values(), key=lambda r: -r["mean_return"]):
+        shown = sorted(best.values(), key=lambda r: -r["mean_return"])
+        if rule["policy"] != best.get(rule["kind"], rule)["policy"]:
+            shown.append(rule)
+        for r in shown:
+            minus = "" if r["chosen_rule"] else diff(r["return_diff"], r["return_diff_ci95"])
             out.append(f"| {r['policy']} ({'chosen rule' if r['chosen_rule'] else 'best ' + r['kind']}) | - | - | - "
                        f"| {ci(r, 'mean_return')} | - | {ci(r, 'accuracy')} | {r['mean_shakes']:.2f} | "
-                       f"{r['mean_seconds']:.2f} | - |")
-        if not rule["policy"] == best.get(rule["kind"], rule)["policy"]:
-            out.append(f"| {rule['policy']} (chosen rule) | - | - | - | {ci(rule, 'mean_return')} | - | "
-                       f"{ci(rule, 'accuracy')} | {rule['mean_shakes']:.2f} | {rule['mean_seconds']:.2f} | - |")
+                       f"{r['mean_seconds']:.2f} | {minus} |")
         out += ["", "A learned row's intervals resample training seeds and hand-overs at once (a new seed on new "
                 "hand-overs); a rule's resample hand-overs within each capsule. A difference whose interval holds 0 is "
                 "a tie. The best rule of each kind is picked here on the benchmark itself (hindsight); only the "
                 "chosen rule was picked without it. Every row is in "
-                "[`results/leaderboard.json`](leaderboard.json).", "",
-                f"![accuracy against seconds]({_pareto_name(results, task)})", ""]
+                "[`results/leaderboard.json`](leaderboard.json).", ""]
+        conditions = json.loads((results / task / "baselines.json").read_text())["chosen_rule"].get("conditions")
+        if conditions:
+            scores = ", ".join(f"{n}: {v:.3f}" for n, v in conditions["validation_return"].items())
+            n = conditions["bins"]
+            out += [f"The rule per cost bin plays {n} bin{'s' if n > 1 else ''}: the first count whose doubling "
+                    f"changes its validation return by less than 0.005 (the return by count of bins: {scores}).", ""]
+        if task in claimed:
+            c = claimed[task]
+            gap = ("not defined: the oracle's gap is under 0.01 or its interval holds 0" if c["gap_closed"] is None
+                   else f"{c['gap_closed']:.2f}")
+            out += [f"**The claim** ([`results/claims.json`](claims.json)): {c['learned']['algorithm']}, the "
+                    f"algorithm of highest validation return ({c['learned']['validation_return']:.3f}), minus the "
+                    f"chosen rule: {diff(c['return_diff'], c['return_diff_ci95'])}; the oracle `{c['oracle']}` "
+                    f"minus the chosen rule: {diff(c['oracle_gap'], c['oracle_gap_ci95'])}; share of that gap "
+                    f"closed: {gap}.", ""]
+        out += [f"![accuracy against seconds]({_pareto_name(results, task)})", ""]
     return "\n".join(out)
 
 
@@ -320,8 +338,9 @@ def page(results: Path = RESULTS) -> list[dict]:
                          "baselines` first")
     stem = results.parent / results.name
     stem.with_suffix(".json").write_text(json.dumps(rows, indent=1) + "\n")
-    stem.with_suffix(".md").write_text(_page(rows, results))
-    (results.parent / "claims.json").write_text(json.dumps(claims(rows, results), indent=1) + "\n")
+    claimed = claims(rows, results)
+    stem.with_suffix(".md").write_text(_page(rows, results, claimed))
+    (results.parent / "claims.json").write_text(json.dumps(claimed, indent=1) + "\n")
     for task in dict.fromkeys(r["task"] for r in rows):
         per_seed = {}  # each learned row's seeds as (mean seconds, accuracy): the plot's spread
         for r in rows:
