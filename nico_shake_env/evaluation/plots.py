@@ -69,7 +69,8 @@ def benchmark_plots(result: dict, commands_by_material: dict[str, Counter] | Non
     plt = _pyplot()
     rows = result["policies"]
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    for kind, color in (("fixed", "tab:blue"), ("threshold", "tab:orange"), ("vote", "tab:green")):
+    for kind, color in (("fixed", "tab:blue"), ("threshold", "tab:orange"), ("sprt", "tab:red"), ("vote", "tab:green"),
+                        ("rounds", "tab:purple")):
         pts = [(r["mean_seconds"], r["accuracy"]) for r in rows.values() if r["kind"] == kind]
         if pts:
             ax.plot(*zip(*pts, strict=True), ".", color=color, alpha=0.35)
@@ -121,7 +122,8 @@ def pareto_plot(rules: dict, learned: dict[str, list[tuple[float, float]]], path
     agents (``{label: [(mean seconds, accuracy) per run]}``) as their median with interquartile bars per label."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    for kind, color in (("fixed", "tab:blue"), ("threshold", "tab:orange"), ("vote", "tab:green")):
+    for kind, color in (("fixed", "tab:blue"), ("threshold", "tab:orange"), ("sprt", "tab:red"), ("vote", "tab:green"),
+                        ("rounds", "tab:purple")):
         pts = [(r["mean_seconds"], r["accuracy"]) for r in rules.values() if r["kind"] == kind]
         if pts:
             ax.plot(*zip(*pareto_front(pts), strict=True), "-o", color=color, markersize=3, label=f"{kind} front")
