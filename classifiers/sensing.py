@@ -23,9 +23,11 @@ from .checkpoint import (
 from .features import FeatureSettings, mfcc
 from .networks import LOG_STD_RANGE, StreamingNet
 
-__all__ = ["DEFAULT_CHECKPOINT", "TRAIN_DEFAULT_COMMAND", "Belief", "SensingCore"]
+__all__ = ["DEFAULT_CHECKPOINT", "NOISY_ROOM_CHECKPOINT", "TRAIN_DEFAULT_COMMAND", "Belief", "SensingCore"]
 
 DEFAULT_CHECKPOINT = resources.files(__package__) / "checkpoints" / "default.pt"  # package data, shipped by hand
+# NicoShakeNoisyRoom-v0's core, trained across its rooms (record --noise-gain 0 0.2; docs/paper.md says how)
+NOISY_ROOM_CHECKPOINT = resources.files(__package__) / "checkpoints" / "noisy-room.pt"
 TRAIN_DEFAULT_COMMAND = ".venv/bin/python -m classifiers.train_default --data DIR --out PT"
 
 _CAPSULE_WEIGHTS = np.array([c.weight_g for c in CAPSULES])

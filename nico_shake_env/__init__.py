@@ -15,3 +15,4 @@ __all__ = ["CAPSULES", "DEFAULT_ENV_ID", "MATERIALS", "SAMPLE_RATE", "SIM_VERSIO
 register(id="NicoShake-v0", entry_point="nico_shake_env.envs.shake_v0:NicoShakeEnv")
 register(id="NicoShake-v1", entry_point="nico_shake_env.envs.shake_v1:NicoShakeEnvV1")
 register(id="NicoShakeHurried-v0", entry_point="nico_shake_env.envs.conditions:NicoShakeHurriedEnv")
+register(id="NicoShakeNoisyRoom-v0", entry_point="nico_shake_env.envs.conditions:NicoShakeNoisyRoomEnv")

@@ -33,19 +33,24 @@ def test_the_index_names_every_file_of_every_canonical_dataset_with_its_sha256()
         assert not ds.has_audio and len(ds) == e["clips"] and ds.manifest_sha256 == e["manifest_sha256"]
         assert ds.sim_version == e["sim_version"] and e["recorded_on"] and e["core"]["weights_sha256"]
         assert [p["seed"] for p in e["parts"]] == e["seeds"]
+        # the embeddings shipped are those of the task's own core, which the index names
+        assert any(f.startswith(f"embeddings/{e['core']['weights_sha256'][:16]}-") for f in e["files"]), e["path"]
         assert sorted({r.handover for r in ds.rows}) == list(range(e["handovers"]))
     size = sum(p.stat().st_size for p in canonical_root().rglob("*") if p.is_file())
     assert size < LIMIT_MB * 2**20, f"canonical data {size / 2**20:.1f} MB"
 
 
-def test_the_canonical_data_are_of_the_shipped_simulator_and_core():
+def test_the_canonical_data_are_of_the_shipped_simulator_and_each_tasks_core():
     """A new simulator or core version comes with new canonical data: this fails until they are made again."""
-    from classifiers import SensingCore
+    import gymnasium as gym
+
     from nico_shake_env import SIM_VERSION
     from nico_shake_env.envs.embeddings import weights_key
 
-    weights = weights_key(SensingCore.load_default())
     for e in _index()["datasets"]:
+        env = gym.make(f"nico_shake_env:{e['task']}", backend="replay", dataset=str(canonical_root() / e["path"]))
+        weights = weights_key(env.unwrapped.sensing)  # the core the task's env hears with by default
+        env.close()
         assert (e["sim_version"], e["core"]["weights_sha256"]) == (SIM_VERSION, weights), e["path"]
 
 
@@ -92,8 +97,8 @@ def test_canonical_data_of_another_simulator_are_refused_by_version(tmp_path):
 def test_one_command_records_the_splits_parts_and_writes_them_as_the_canonical_data_are(tmp_path, monkeypatch):
     # the benchmark's shape (two recordings, hand-overs numbered on), at one shake of every movement of 2 capsules
     monkeypatch.setattr(data, "GRID_SHAKES", 9)
-    monkeypatch.setattr(data, "SPLITS", {"benchmark": data.Split("benchmark", (data.Part(41, 1), data.Part(42, 2)),
-                                                                 "a trial")})
+    trial = data.Split("benchmark", (data.Part(41, 1), data.Part(42, 2)), "a trial")
+    monkeypatch.setattr(data, "TASKS", {data.TASK: data.Task(data.TASK, {"benchmark": trial})})
     out, parts = tmp_path / "canonical", tmp_path / "parts"
     (made,) = data.main(["--out", str(out), "--parts", str(parts), "--capsules", "rice-1,coins-2", "--workers", "1"])
     assert made == out / "NicoShake-v1" / "benchmark"
@@ -110,4 +115,4 @@ def test_one_command_records_the_splits_parts_and_writes_them_as_the_canonical_d
     env.close()
     assert info["handover"] == 2
     with pytest.raises(ValueError, match="exists and is not an empty folder"):  # nothing is written over
-        data.build(data.SPLITS["benchmark"], [parts / "benchmark-s41", parts / "benchmark-s42"], made)
+        data.build(trial, [parts / "benchmark-s41", parts / "benchmark-s42"], made)

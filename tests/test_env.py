@@ -14,8 +14,10 @@ import nico_shake_env  # noqa: F401  (registers the NicoShake ids)
 from nico_shake_env import ShakeCommand
 from nico_shake_env.backends import make_backend
 from nico_shake_env.envs import NicoShakeEnvV1
+from nico_shake_env.envs.conditions import condition_obs
 from nico_shake_env.record import record
 from nico_shake_env.wrappers import ContinuousShake
+from policies.rollout import robot_view
 
 CAPS = ("rice-1", "coins-2", "sand-3")
 # Warnings the checkers may raise that do not point at a fault of the env (the allow-list).
@@ -45,7 +47,8 @@ def _strict(fn, *args, allowed=ALLOWED, **kwargs):
 
 @pytest.mark.parametrize(("backend", "env_id"), [("sim", "NicoShake-v1"), ("replay", "NicoShake-v1"),
                                                  ("replay", "NicoShake-v0"), ("sim", "NicoShakeHurried-v0"),
-                                                 ("replay", "NicoShakeHurried-v0")])
+                                                 ("replay", "NicoShakeHurried-v0"), ("sim", "NicoShakeNoisyRoom-v0"),
+                                                 ("replay", "NicoShakeNoisyRoom-v0")])
 def test_env_checkers_pass(backend, env_id, dataset):
     env = _make(backend, dataset, env_id)
     _strict(gym_check_env, env.unwrapped, skip_render_check=True)
@@ -171,6 +174,34 @@ def test_hurried_draws_each_episodes_cost_from_its_seed_and_observes_it_with_the
         _make("replay", dataset, "NicoShakeHurried-v0", cost_spread=-1)
     env.close()
     v1.close()
+
+
+def test_noisy_room_hears_each_hand_overs_room_before_the_first_shake_with_its_own_core(tmp_path):
+    noisy = record(tmp_path / "noisy", protocol="grid", capsules=list(CAPS[:2]), shakes=9, handovers=2, seed=5,
+                   progress=False, noise_gain=(0.0, 0.2))
+    env = gym.make("nico_shake_env:NicoShakeNoisyRoom-v0", backend="replay", dataset=str(noisy))
+    inner = env.unwrapped
+    assert inner.sensing.fingerprint["id"] != NicoShakeEnvV1(backend="replay", dataset=noisy).sensing.fingerprint["id"]
+    assert inner.backend.noise.gain == 0  # the recorded rooms, not noise mixed in again
+    n = 17 + len(inner.movements)
+    rows = {(r.capsule_id, r.handover): r for r in inner.backend.dataset.rows}
+    for capsule, handover in rows:
+        obs, info = env.reset(seed=0, options={"capsule": capsule, "handover": handover})
+        row = rows[(capsule, handover)]
+        assert info["noise_gain"] == row.noise_gain and info["room_level_dbfs"] == row.room_level_dbfs
+        assert obs[n] == pytest.approx(condition_obs(0.05, row.room_level_dbfs)[0])
+        assert obs[n + 1] == pytest.approx(condition_obs(0.05, 0)[1])  # the cost is fixed
+    assert "noise_gain" not in robot_view(info, object()) and "room_level_dbfs" in robot_view(info, object())
+    env.close()
+    live = gym.make("nico_shake_env:NicoShakeNoisyRoom-v0", capsules=["rice-1"])  # the simulator draws the rooms
+    gains = []
+    for seed in range(3):
+        _, info = live.reset(seed=seed)
+        gains.append(info["noise_gain"])
+        assert 0 <= info["noise_gain"] <= 0.2
+        assert info["room_level_dbfs"] == pytest.approx(20 * np.log10(0.1 * info["noise_gain"]), abs=1e-3)
+    assert len(set(gains)) == 3
+    live.close()
 
 
 def test_bad_input(dataset):

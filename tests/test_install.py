@@ -26,7 +26,10 @@ PACKAGE_DATA = (  # the non-Python files an episode reads (globs, relative to th
     "nico_shake_env/assets/audio/office_rirs.npz",
     "nico_shake_env/assets/noise/*.flac",
     "classifiers/checkpoints/default.pt",
+    "classifiers/checkpoints/noisy-room.pt",
     *(f"nico_shake_env/canonical/NicoShake-v1/{split}/{name}" for split in ("agent-train", "validation", "benchmark")
+      for name in ("dataset.json", "manifest.csv", "embeddings/*.npz", "embeddings/*.json")),
+    *(f"nico_shake_env/canonical/NicoShakeNoisyRoom-v0/{split}/{name}" for split in ("agent-train", "validation")
       for name in ("dataset.json", "manifest.csv", "embeddings/*.npz", "embeddings/*.json")),
     "nico_shake_env/canonical/index.json",
 )
@@ -63,7 +66,7 @@ env = gym.make("NicoShake-v1", noise_gain=0.1)
 obs, info = env.reset(seed=0)
 obs, reward, terminated, truncated, info = env.step(1)
 env.close()
-for env_id in ("NicoShake-v1", "NicoShakeHurried-v0"):  # with no arguments: the simulator
+for env_id in ("NicoShake-v1", "NicoShakeHurried-v0", "NicoShakeNoisyRoom-v0"):  # with no arguments: the simulator
     env = gym.make(env_id)
     env.reset(seed=0)
     env.close()
@@ -71,6 +74,10 @@ env = gym.make("NicoShakeHurried-v0", backend="replay")  # the quiet task's cano
 env.reset(seed=0)
 *_, info = env.step(1)
 assert 0.01 < info["cost_per_second"] < 0.2, info
+env.close()
+env = gym.make("NicoShakeNoisyRoom-v0", backend="replay")  # its own canonical data and core, from the wheel
+_, info = env.reset(seed=0)
+assert 0 < info["noise_gain"] < 0.2 and info["room_level_dbfs"] < -30, info
 env.close()
 env = gym.make("NicoShake-v1", backend="replay")  # the canonical agent-train data, from the wheel
 env.reset(seed=0)

@@ -3,11 +3,11 @@
 import gymnasium as gym
 from gymnasium.envs.registration import load_env_creator
 
-from .conditions import NicoShakeHurriedEnv
+from .conditions import NicoShakeHurriedEnv, NicoShakeNoisyRoomEnv
 from .shake_v0 import NicoShakeEnv
 from .shake_v1 import NicoShakeEnvV1
 
-__all__ = ["NicoShakeEnv", "NicoShakeEnvV1", "NicoShakeHurriedEnv", "env_class"]
+__all__ = ["NicoShakeEnv", "NicoShakeEnvV1", "NicoShakeHurriedEnv", "NicoShakeNoisyRoomEnv", "env_class"]
 
 
 def env_class(env_id: str) -> type:

@@ -1,6 +1,6 @@
 """The tasks whose conditions change from episode to episode: NicoShakeHurried-v0, an owner in a hurry of their own
-each episode, and the observation they share, which holds the condition and what the quiet task's rules do not use
-(the last shake's own evidence, the movements tried)."""
+each episode, NicoShakeNoisyRoom-v0, a room of its own each hand-over, and the observation they share, which holds
+the condition and what the quiet task's rules do not use (the last shake's own evidence, the movements tried)."""
 
 from __future__ import annotations
 
@@ -9,18 +9,21 @@ import math
 import numpy as np
 from gymnasium.utils import EzPickle
 
+from classifiers.sensing import NOISY_ROOM_CHECKPOINT
+
 from ..audio.mixing import ExternalNoise, room_level_dbfs
 from ..backends import ReplayBackend
 from ..capsules import MATERIALS
 from .shake_v0 import _number
 from .shake_v1 import NicoShakeEnvV1
 
-__all__ = ["COST_RANGE", "LOG_PROB_FLOOR", "ROOM_LEVEL_RANGE_DBFS", "ConditionedShakeEnv", "NicoShakeHurriedEnv",
-           "condition_obs"]
+__all__ = ["COST_RANGE", "LOG_PROB_FLOOR", "NOISY_ROOM_GAINS", "ROOM_LEVEL_RANGE_DBFS", "ConditionedShakeEnv",
+           "NicoShakeHurriedEnv", "NicoShakeNoisyRoomEnv", "condition_obs"]
 
 COST_RANGE = (0.005, 0.5)  # cost per second observed on a log scale over this range
 ROOM_LEVEL_RANGE_DBFS = (-90.0, 0.0)  # room level observed over this range; 0 where the room was not measured
 LOG_PROB_FLOOR = 30.0  # a shake's log-probabilities are observed over [-30, 0]
+NOISY_ROOM_GAINS = (0.0, 0.2)  # NicoShakeNoisyRoom-v0's external-noise gains, one per hand-over
 
 
 def condition_obs(cost_per_second: float, room_level_dbfs: float) -> tuple[float, float]:
@@ -113,3 +116,38 @@ class NicoShakeHurriedEnv(ConditionedShakeEnv):
 
     def __init__(self, *args, cost_spread: float = 0.5, **kwargs) -> None:
         super().__init__(*args, cost_spread=cost_spread, **kwargs)
+
+
+class NicoShakeNoisyRoomEnv(ConditionedShakeEnv):
+    """
+    ## Description
+
+    NicoShake-v1 in a room of its own each hand-over: external noise at a gain ``g ~ U[0, 0.2]`` mixed into what
+    the ears hear (the paper's mixing, signal x (1 - g) + noise x g), heard before the first shake, free of cost,
+    as the room's level (the dBFS of 0.5 s of the room, ``info["room_level_dbfs"]``), and observed. Its sensing
+    core was trained across those rooms (``classifiers/checkpoints/noisy-room.pt``). On ``"replay"`` its canonical
+    data hold each hand-over's gain and level as recorded (``record --noise-gain 0 0.2``); live backends draw the
+    gain per episode with the env's generator.
+
+    ## Observation Space
+
+    As :class:`NicoShakeHurriedEnv`'s (38 entries with the defaults), with the room's level measured and the cost
+    fixed (``cost_per_second``, 0.05 a second).
+
+    ## Arguments
+
+    NicoShake-v1's; ``sensing`` defaults to the task's core and ``noise_gain`` to ``(0, 0.2)`` on a live backend,
+    ``0`` on replay (the recorded rooms: a gain given there is mixed in on top of them).
+
+    ## Version History
+
+    * v0 (current): initial version; simulator 7 and the core ``noisy-room.pt``.
+    """
+
+    canonical_task = "NicoShakeNoisyRoom-v0"
+
+    def __init__(self, backend: str = "sim", dataset=None, sensing=None, *, noise_gain=None, **kwargs) -> None:
+        if noise_gain is None:
+            noise_gain = 0.0 if backend == "replay" else NOISY_ROOM_GAINS
+        super().__init__(backend, dataset, str(NOISY_ROOM_CHECKPOINT) if sensing is None else sensing,
+                         noise_gain=noise_gain, **kwargs)
