@@ -8,7 +8,7 @@ import soundfile as sf
 
 from nico_shake_env.audio.ambient import ego_noise, office_background
 from nico_shake_env.audio.binaural import HrirBank, head_direction, spatialize
-from nico_shake_env.audio.mixing import SILENT_REFERENCE_RMS, NoiseBank, mix_external
+from nico_shake_env.audio.mixing import SILENT_REFERENCE_RMS, ExternalNoise, NoiseBank, mix_external
 from nico_shake_env.audio.noise_clips import NOISE_CLIPS
 from nico_shake_env.audio.room import RoomBank, add_room
 from nico_shake_env.commands import MX64_NO_LOAD_SPEED_RAD_S
@@ -201,3 +201,11 @@ def test_mix_external():
     assert np.sqrt(np.mean(pure**2)) == pytest.approx(np.sqrt(np.mean(signal**2)), rel=1e-4)
     silent = mix_external(np.zeros_like(signal), noise, 1.0)
     assert np.sqrt(np.mean(silent**2)) == pytest.approx(SILENT_REFERENCE_RMS, rel=1e-4)
+
+
+def test_external_noise_saturates_at_full_scale_as_the_ears_do():
+    loud = np.tile(np.float32([[0.95, -0.95], [-0.95, 0.95]]), (12_000, 1))  # a loud shake, RMS 0.95
+    heard = ExternalNoise(0.3).mix(loud, np.random.default_rng(0), 48_000)  # noise at its RMS peaks past 1
+    assert np.abs(heard).max() == 1.0 and np.mean(np.abs(heard) == 1.0) < 0.5
+    quiet = 0.1 * loud
+    assert np.abs(ExternalNoise(0.3).mix(quiet, np.random.default_rng(0), 48_000)).max() < 1.0  # untouched below

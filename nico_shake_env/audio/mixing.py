@@ -81,12 +81,14 @@ class ExternalNoise:
         self._gain = value
 
     def mix(self, audio: np.ndarray, rng: np.random.Generator, sample_rate: int) -> np.ndarray:
-        """``audio`` (n, 2) with a random noise clip mixed in at the gain; unchanged (no draw) at gain 0."""
+        """``audio`` (n, 2) with a random noise clip mixed in at the gain, saturating at full scale as the ears'
+        converter does (noise at a loud shake's RMS can peak past it); unchanged (no draw) at gain 0."""
         if self._gain == 0.0:
             return audio
         if sample_rate != SAMPLE_RATE:
             raise ValueError(f"external noise is mixed at {SAMPLE_RATE} Hz; this audio is at {sample_rate} Hz")
-        return mix_external(audio, self._bank.sample(len(audio), rng), self._gain)
+        mixed = mix_external(audio, self._bank.sample(len(audio), rng), self._gain)
+        return np.clip(mixed, -1.0, 1.0, out=mixed)
 
 
 ROOM_LISTEN_S = 0.5  # the robot listens to the room this long before the first shake
