@@ -20,3 +20,4 @@ NicoShake-v1: &nicoshake
 
 NicoShake-v0: *nicoshake
 NicoShakeHurried-v0: *nicoshake  # until tuned on its own validation data
+NicoShakeNoisyRoom-v0: *nicoshake  # until tuned on its own validation data

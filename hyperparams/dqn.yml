@@ -39,3 +39,4 @@ NicoShakeHurried-v0:
   exploration_fraction: 0.3447029234704934
   exploration_final_eps: 0.1
   policy_kwargs: "dict(net_arch=[64, 64])"
+NicoShakeNoisyRoom-v0: *nicoshake  # until tuned on its own validation data

@@ -40,3 +40,4 @@ NicoShakeHurried-v0:
   batch_size: 64
   n_epochs: 3
   clip_range: 0.2
+NicoShakeNoisyRoom-v0: *nicoshake  # until tuned on its own validation data

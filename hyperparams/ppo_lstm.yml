@@ -36,3 +36,4 @@ NicoShakeHurried-v0:
   batch_size: 128
   n_epochs: 3
   clip_range: 0.3
+NicoShakeNoisyRoom-v0: *nicoshake  # until tuned on its own validation data
