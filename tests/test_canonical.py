@@ -116,3 +116,14 @@ def test_one_command_records_the_splits_parts_and_writes_them_as_the_canonical_d
     assert info["handover"] == 2
     with pytest.raises(ValueError, match="exists and is not an empty folder"):  # nothing is written over
         data.build(trial, [parts / "benchmark-s41", parts / "benchmark-s42"], made)
+
+
+def test_each_tasks_canonical_data_are_filled_with_the_core_its_env_hears_with():
+    from classifiers.sensing import NOISY_ROOM_CHECKPOINT
+
+    assert data.data_sensing("NicoShakeNoisyRoom-v0") == str(NOISY_ROOM_CHECKPOINT)
+    assert data.data_sensing("NicoShake-v1") is None and data.data_sensing("NicoShakeHurried-v0") is None
+    made = {e["core"]["id"] for e in _index()["datasets"] if e["task"] == "NicoShakeNoisyRoom-v0"}
+    env = gym.make("nico_shake_env:NicoShakeNoisyRoom-v0", backend="replay")
+    assert made == {env.unwrapped.sensing.fingerprint["id"]}
+    env.close()

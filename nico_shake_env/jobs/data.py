@@ -40,7 +40,7 @@ from ..package_data import CANONICAL_INDEX, canonical_path
 from ..record import Episode, record
 
 __all__ = ["GRID_SHAKES", "ROOMS", "SENSING_DATA_SEED", "SPLITS", "TASK", "TASKS", "TASK_COST", "Part", "Split",
-           "Task", "build", "data_path", "main", "write_index"]
+           "Task", "build", "data_path", "data_sensing", "main", "write_index"]
 
 TASK = DEFAULT_ENV_ID  # the quiet task, whose data these are
 TASK_COST = 0.05  # the env's default shaking cost per second: the task every policy is trained and measured at
@@ -116,6 +116,13 @@ def data_path(task: str, split: str) -> Path:
     return canonical_path(env_class(task).canonical_task, split)
 
 
+def data_sensing(task: str) -> str | None:
+    """The core whose embeddings the canonical data ``task`` plays ship (a checkpoint; None: the shipped core)."""
+    from ..envs import env_class
+
+    return TASKS[env_class(task).canonical_task].sensing
+
+
 def record_part(part: Part, folder: Path, *, workers: int, capsules: list[str] | None = None,
                 sensing: str | None = None) -> Path:
     """Record (or resume) ``part`` into ``folder`` (of ``capsules`` only, if given) and compute a core's embeddings
@@ -164,8 +171,8 @@ def build(split: Split, parts: list[Path], out: Path, sensing: str | None = None
     info.update(audio="absent", handovers=split.handovers,
                 seed=split.parts[0].seed if len(split.parts) == 1 else [p.seed for p in split.parts],
                 parts=[{"seed": p.seed, "handovers": p.handovers, "record_command": p.command()} for p in split.parts],
-                record_command=f"python -m nico_shake_env.jobs.data --splits {split.name} --out DIR --parts PARTS "
-                               "(records its parts with audio under PARTS)", recorded_on=cpu())
+                record_command=f"python -m nico_shake_env.jobs.data --task {out.parent.name} --splits {split.name} "
+                               "--out DIR --parts PARTS (records its parts with audio under PARTS)", recorded_on=cpu())
     tmp = out.with_name(f".{out.name}.tmp")
     if tmp.exists():
         raise ValueError(f"{tmp} exists (a failed build's, or yours): remove it, then build again")

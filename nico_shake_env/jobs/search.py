@@ -40,7 +40,7 @@ from ..envs import embeddings
 from ..evaluation.play import learned_rows
 from ..parallel import ordered_map
 from .cli import parse_pairs
-from .data import TASK_COST, data_path
+from .data import TASK_COST, data_path, data_sensing
 from .zoo import CONF_FILES, ENV_ID, conf_file, read_hyperparams
 
 __all__ = ["SearchJob", "main", "run_search_worker", "suggest"]
@@ -190,7 +190,7 @@ def main(argv: list[str] | None = None) -> dict:
     if str(Path(agent_data).resolve()) in validation:
         parser.error("--validation-data: the agent's training data cannot validate it")
     for data in (agent_data, *validation):  # the workers read every clip's embedding instead of computing it
-        embeddings.fill(data, workers=args.workers)
+        embeddings.fill(data, workers=args.workers, sensing=data_sensing(args.task))
     args.out.mkdir(parents=True, exist_ok=True)
     journal = str((args.out / "search.journal").resolve())
     optuna.create_study(study_name="agent", storage=journal_storage(journal), load_if_exists=True, direction="maximize")
