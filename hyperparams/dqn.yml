@@ -39,4 +39,19 @@ NicoShakeHurried-v0:
   exploration_fraction: 0.3447029234704934
   exploration_final_eps: 0.1
   policy_kwargs: "dict(net_arch=[64, 64])"
-NicoShakeNoisyRoom-v0: *nicoshake  # until tuned on its own validation data
+NicoShakeNoisyRoom-v0:
+  <<: *nicoshake
+  # chosen on the canonical validation data by `python -m nico_shake_env.jobs.search
+  # --task NicoShakeNoisyRoom-v0 --algo dqn --trials 8 --timesteps 50000 --confirm 2 --confirm-seeds 2`
+  # (results/leaderboard/NicoShakeNoisyRoom-v0/search/dqn.json): its trial 6, whose 2 new agents returned
+  # 0.701 and 0.680 there (trial 1, the other confirmed, 0.659 and 0.690)
+  learning_rate: 0.00048
+  gamma: 0.95
+  batch_size: 64
+  buffer_size: 10000
+  learning_starts: 500
+  train_freq: 1
+  target_update_interval: 1000
+  exploration_fraction: 0.32786992849081664
+  exploration_final_eps: 0.05
+  policy_kwargs: "dict(net_arch=[32, 32])"
