@@ -36,4 +36,18 @@ NicoShakeHurried-v0:
   batch_size: 128
   n_epochs: 3
   clip_range: 0.3
-NicoShakeNoisyRoom-v0: *nicoshake  # until tuned on its own validation data
+NicoShakeNoisyRoom-v0:
+  <<: *nicoshake
+  # chosen on the canonical validation data by `python -m nico_shake_env.jobs.search
+  # --task NicoShakeNoisyRoom-v0 --algo recurrent-ppo --trials 8 --timesteps 50000 --confirm 2 --confirm-seeds 2`
+  # (results/leaderboard/NicoShakeNoisyRoom-v0/search/recurrent-ppo.json): its trial 0, whose 2 new agents returned
+  # 0.673 and 0.671 there (trial 1, the other confirmed, 0.622 and 0.652)
+  learning_rate: lin_0.000618
+  gamma: 1.0
+  ent_coef: 0.003788479753694454
+  gae_lambda: 0.95
+  policy_kwargs: "dict(lstm_hidden_size=128)"
+  n_steps: 128
+  batch_size: 128
+  n_epochs: 10
+  clip_range: 0.2
