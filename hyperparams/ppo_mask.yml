@@ -23,4 +23,18 @@ NicoShake-v1: &nicoshake
 
 NicoShake-v0: *nicoshake
 NicoShakeHurried-v0: *nicoshake  # until tuned on its own validation data
-NicoShakeNoisyRoom-v0: *nicoshake  # until tuned on its own validation data
+NicoShakeNoisyRoom-v0:
+  <<: *nicoshake
+  # chosen on the canonical validation data by `python -m nico_shake_env.jobs.search
+  # --task NicoShakeNoisyRoom-v0 --algo maskable-ppo --trials 8 --timesteps 50000 --confirm 2 --confirm-seeds 2`
+  # (results/leaderboard/NicoShakeNoisyRoom-v0/search/maskable-ppo.json): its trial 3, whose 2 new agents returned
+  # 0.689 and 0.694 there (trial 4, the other confirmed, 0.696 and 0.654)
+  learning_rate: lin_0.000567
+  gamma: 1.0
+  ent_coef: 0.026038288680044507
+  gae_lambda: 0.95
+  policy_kwargs: "dict(net_arch=[32, 32])"
+  n_steps: 256
+  batch_size: 256
+  n_epochs: 10
+  clip_range: 0.2
