@@ -20,4 +20,16 @@ NicoShake-v1: &nicoshake
 
 NicoShake-v0: *nicoshake
 NicoShakeHurried-v0: *nicoshake  # until tuned on its own validation data
-NicoShakeNoisyRoom-v0: *nicoshake  # until tuned on its own validation data
+NicoShakeNoisyRoom-v0:
+  <<: *nicoshake
+  # chosen on the canonical validation data by `python -m nico_shake_env.jobs.search
+  # --task NicoShakeNoisyRoom-v0 --algo a2c --trials 8 --timesteps 50000 --confirm 2 --confirm-seeds 2`
+  # (results/leaderboard/NicoShakeNoisyRoom-v0/search/a2c.json): its trial 0, whose 2 new agents returned
+  # 0.666 and 0.675 there (trial 4, the other confirmed, 0.654 and 0.651)
+  learning_rate: lin_0.000618
+  gamma: 1.0
+  ent_coef: 0.003788479753694454
+  gae_lambda: 0.95
+  policy_kwargs: "dict(net_arch=[128, 128])"
+  n_steps: 5
+  vf_coef: 0.9282587620066418
