@@ -35,9 +35,10 @@ def _choose_fill(runs: dict[str, list[Episode]]) -> dict:
             "by_material": {m: max(runs, key=lambda n: _mean_return(runs[n], m)) for m in materials}}
 
 
-def bin_of(episodes: list[Episode], key: str, edges: list[float]) -> np.ndarray:
-    """Each episode's bin (int (n,)) of its condition ``key`` among the bins ``edges`` (inner edges) cut."""
-    return np.searchsorted(np.asarray(edges, dtype=float), [getattr(e, key) for e in episodes], side="right")
+def bin_of(values, edges: list[float]) -> np.ndarray:
+    """Each condition value's bin (int (n,)) among the bins ``edges`` (inner edges) cut, as
+    :class:`~policies.ConditionRulePolicy` bins an episode's."""
+    return np.searchsorted(np.asarray(edges, dtype=float), values, side="right")
 
 
 def _choose_bins(runs: dict[str, list[Episode]], key: str, edges: list[float], spread: tuple[float, float]
@@ -70,7 +71,7 @@ def _choose_bins(runs: dict[str, list[Episode]], key: str, edges: list[float], s
 
 def _bins_return(runs: dict[str, list[Episode]], by_bin: list[str], key: str, edges: list[float]) -> float:
     """The mean return of playing each episode of ``runs`` with its bin's rule of ``by_bin``."""
-    bins = bin_of(next(iter(runs.values())), key, edges)
+    bins = bin_of([getattr(e, key) for e in next(iter(runs.values()))], edges)
     return float(np.mean([runs[by_bin[b]][i].ret for i, b in enumerate(bins)]))
 
 

@@ -194,10 +194,12 @@ def _learned_row(task: str, algo: str, seeds: list[dict], rule: dict, plan: list
 def _oracle(base: dict) -> dict:
     """The fill oracle's episodes: each material's episodes played by its best rule on the agent-train data, per
     condition bin on a task whose condition changes."""
+    from ..evaluation.analyses import bin_of
+
     conditions = base["chosen_rule"].get("conditions")
     if conditions:
         by_bin = conditions["by_material_bin"]
-        bins = np.searchsorted(conditions["edges"], base[conditions["key"]], side="right")
+        bins = bin_of(base[conditions["key"]], conditions["edges"])
     cols = {k: [] for k in COLUMNS}
     for i, (*_, material) in enumerate(base["plan"]):
         name = by_bin[material][bins[i]] if conditions else base["chosen_rule"]["by_material"][material]
