@@ -25,4 +25,19 @@ NicoShake-v1: &nicoshake
 
 NicoShake-v0: *nicoshake
 NicoShakeHurried-v0: *nicoshake  # until tuned on its own validation data
-NicoShakeNoisyRoom-v0: *nicoshake  # until tuned on its own validation data
+NicoShakeNoisyRoom-v0:
+  <<: *nicoshake
+  # chosen on the canonical validation data by `python -m nico_shake_env.jobs.search
+  # --task NicoShakeNoisyRoom-v0 --algo qrdqn --trials 8 --timesteps 50000 --confirm 2 --confirm-seeds 2`
+  # (results/leaderboard/NicoShakeNoisyRoom-v0/search/qrdqn.json): its trial 7, whose 2 new agents returned
+  # 0.675 and 0.711 there (trial 4, the other confirmed, 0.709 and 0.676)
+  learning_rate: 0.000108
+  gamma: 0.99
+  batch_size: 128
+  buffer_size: 50000
+  learning_starts: 500
+  train_freq: 4
+  target_update_interval: 500
+  exploration_fraction: 0.27028878470416284
+  exploration_final_eps: 0.1
+  policy_kwargs: "dict(net_arch=[32, 32], n_quantiles=10)"
