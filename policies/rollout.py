@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -12,8 +13,8 @@ from .base import COMMIT, Policy, action_of
 __all__ = ["ROBOT_KNOWS", "Episode", "robot_view", "rollout", "rollout_one_movement", "schedule"]
 
 # what the robot knows of an episode: the belief and its predictions, the last shake's own evidence, its own shaking
-# so far and what that cost; the
-# true material, capsule, weight, hand-over and noise go only to oracles and to the scorer
+# so far and what that cost, the room's level it heard; the true material, capsule, weight, hand-over and noise gain
+# go only to oracles and to the scorer
 ROBOT_KNOWS = ("shakes", "seconds", "cost_per_second", "probs", "predicted_material", "predicted_weight_g",
                "weight_std_g", "shake_log_probs", "room_level_dbfs", "shakes_clipped", "reward_shake")
 
@@ -35,6 +36,15 @@ class Episode:
     ret: float
     commands: tuple  # (angle_deg, frequency_hz, count) of every shaking step
     cost_per_second: float  # the episode's
+    noise_gain: float = 0.0  # the hand-over's external-noise gain (the truth: oracles and the scorer)
+    room_level_dbfs: float = math.nan  # the room's level heard before the first shake (NaN: not measured)
+
+
+def _episode(capsule: str, seed: int, info: dict, correct: bool, ret: float, commands: tuple) -> Episode:
+    """The :class:`Episode` that ended with ``info``."""
+    return Episode(capsule, info["handover"], seed, info["material"], info["predicted_material"], correct,
+                   info["weight_g"], info["predicted_weight_g"], info["shakes"], info["seconds"], ret, commands,
+                   info["cost_per_second"], info["noise_gain"], info.get("room_level_dbfs", math.nan))
 
 
 def schedule(capsules: Sequence[str], episodes_per_handover: int, *, seed: int = 0,
@@ -81,9 +91,7 @@ def rollout(policy: Policy, env, plan: Sequence[tuple[str, int | None, int]]) ->
             obs, reward, terminated, truncated, info = env.step(action)
             ret += reward
             done = terminated or truncated
-        out.append(Episode(capsule, info["handover"], seed, info["material"], info["predicted_material"],
-                           bool(info.get("is_success")), info["weight_g"], info["predicted_weight_g"], info["shakes"],
-                           info["seconds"], ret, tuple(commands), info["cost_per_second"]))
+        out.append(_episode(capsule, seed, info, bool(info.get("is_success")), ret, tuple(commands)))
     return out
 
 
@@ -125,10 +133,6 @@ def rollout_one_movement(policies: Sequence[Policy], env, plan: Sequence[tuple[s
             if n < last:
                 ret += steps[n][3]
             info = steps[n][1]
-            out[policy.name].append(Episode(capsule, info["handover"], seed, info["material"],
-                                            info["predicted_material"], info["predicted_material"] == info["material"],
-                                            info["weight_g"], info["predicted_weight_g"], info["shakes"],
-                                            info["seconds"], ret,
-                                            ((command.angle_deg, command.frequency_hz, command.count),) * n,
-                                            info["cost_per_second"]))
+            out[policy.name].append(_episode(capsule, seed, info, info["predicted_material"] == info["material"], ret,
+                                             ((command.angle_deg, command.frequency_hz, command.count),) * n))
     return out

@@ -26,12 +26,14 @@ def _differing(mine: dict, theirs: dict) -> int:
         mine["ret"], theirs["ret"], mine["correct"], theirs["correct"], mine["shakes"], theirs["shakes"], strict=True))
 
 
-@pytest.mark.parametrize("task", ["NicoShake-v1", "NicoShakeHurried-v0"])
+@pytest.mark.parametrize("task", ["NicoShake-v1", "NicoShakeHurried-v0", "NicoShakeNoisyRoom-v0"])
 def test_every_baseline_plays_the_committed_episodes_of_the_canonical_benchmark(task):
     committed = json.loads((ROOT / RESULTS / task / "baselines.json").read_text())
     now = baselines(task)
     assert now["chosen_rule"] == committed["chosen_rule"] and now["plan"] == committed["plan"]
     assert now["cost_per_second"] == committed["cost_per_second"]  # the costs each episode's seed draws
+    for key in ("room_level_dbfs", "noise_gain"):  # the rooms each hand-over was recorded in
+        assert now.get(key) == committed.get(key)
     assert now["benchmark_manifest_sha256"] == committed["benchmark_manifest_sha256"]
     assert set(now["policies"]) == set(committed["policies"])
     flips = {name: _differing(p, committed["policies"][name]) for name, p in now["policies"].items()}

@@ -8,7 +8,7 @@ import pytest
 
 import nico_shake_env  # noqa: F401
 from nico_shake_env import MATERIALS, ShakeCommand
-from nico_shake_env.evaluation.analyses import choose_bins, fill_oracle, movement_headroom, paired
+from nico_shake_env.evaluation.analyses import bin_of, choose_bins, fill_oracle, movement_headroom, paired
 from nico_shake_env.evaluation.baselines import LOG_RATIOS, THRESHOLDS
 from nico_shake_env.evaluation.benchmark import main as evaluate_main
 from nico_shake_env.jobs.train import main as train_main
@@ -267,6 +267,32 @@ def test_rules_per_cost_bin_are_chosen_at_each_bins_cost_and_counted_on_validati
     env.close()
 
 
+def test_rules_per_room_bin_are_chosen_on_each_bins_rooms_and_the_noise_oracle_on_the_true_gain():
+    env = gym.make("nico_shake_env:NicoShakeNoisyRoom-v0", backend="replay")  # its canonical data
+    rng = np.random.default_rng(0)
+
+    def runs(n):  # one shake is right in a quiet room, wrong in a loud one; four shakes are often right in any
+        gains = rng.uniform(0.0, 0.2, n)
+        levels = 20 * np.log10(gains) - 20 + rng.normal(0.0, 1.0, n)  # heard with an error
+        return {name: [Episode("coins-2", 0, i, "coins", "coins", True, 1, 1, 1, 1.0, ret(g), (), 0.05, g, level)
+                       for i, (g, level) in enumerate(zip(gains, levels, strict=True))]
+                for name, ret in (("long", lambda g: 0.6), ("short", lambda g: 0.9 if g < 0.1 else 0.0))}
+
+    agent = runs(80)
+    chosen = choose_bins(env, agent, runs(400))
+    assert chosen["key"] == "room_level_dbfs" and chosen["bins"] >= 2
+    assert chosen["by_bin"][0] == "short" and chosen["by_bin"][-1] == "long"
+    values = chosen["validation_return"]
+    assert max(values.values()) > values["1"] + 0.1  # a rule that hears the room beats one that does not
+    levels = [e.room_level_dbfs for e in agent["long"]]
+    counts = np.bincount(bin_of(levels, chosen["edges"]), minlength=chosen["bins"])
+    assert counts.max() - counts.min() <= 1  # the bins hold as many of the agent data's rooms
+    truth = chosen["truth"]  # the noise oracle's: the same number of bins of the gain, per material
+    assert truth["key"] == "noise_gain" and len(truth["edges"]) == chosen["bins"] - 1
+    assert truth["by_material_bin"]["coins"][0] == "short" and truth["by_material_bin"]["coins"][-1] == "long"
+    env.close()
+
+
 def test_paired_refuses_policies_that_played_other_episodes():
     def episode(seed):
         return Episode("coins-2", 0, seed, "coins", "coins", True, 1.0, 1.0, 1, 1.0, 0.5, (), 0.05)
@@ -277,11 +303,14 @@ def test_paired_refuses_policies_that_played_other_episodes():
 
 def test_no_benchmark_clip_is_in_the_agent_or_the_core_data(tmp_path):
     from nico_shake_env.dataset import open_dataset
-    from nico_shake_env.jobs.data import SENSING_DATA_SEED, SPLITS
+    from nico_shake_env.jobs.data import SENSING_DATA_SEED, TASKS
 
-    seeds = {"sensing": [SENSING_DATA_SEED], **{name: [p.seed for p in s.parts] for name, s in SPLITS.items()}}
+    seeds = {"sensing": {SENSING_DATA_SEED}}  # every task's splits (the noisy rooms' cores are trained on seed 1 too)
+    for task in TASKS.values():
+        for name, split in task.splits.items():
+            seeds.setdefault(name, set()).update(p.seed for p in split.parts)
     every = [seed for of in seeds.values() for seed in of]
-    assert len(every) == len(set(every))  # no two splits share a recording seed
+    assert len(every) == len(set(every))  # no two kinds of split share a recording seed
     clips = {}
     for name, of in seeds.items():
         clips[name] = set()

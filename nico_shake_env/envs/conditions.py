@@ -51,6 +51,11 @@ class ConditionedShakeEnv(NicoShakeEnvV1):
         self._noise_gain, self._room_level = self._hear_room()
         return self._observe(), self._info({}, self._capsule_id_loaded())
 
+    @property
+    def changing_condition(self) -> str | None:
+        """The ``info`` key of the observed condition that changes from episode to episode (None: none does)."""
+        return "cost_per_second" if self.cost_spread > 0 else None
+
     def _draw_conditions(self) -> None:
         super()._draw_conditions()
         u = float(self.np_random.uniform(-self.cost_spread, self.cost_spread)) if self.cost_spread else 0.0
@@ -145,6 +150,7 @@ class NicoShakeNoisyRoomEnv(ConditionedShakeEnv):
     """
 
     canonical_task = "NicoShakeNoisyRoom-v0"
+    changing_condition = "room_level_dbfs"
 
     def __init__(self, backend: str = "sim", dataset=None, sensing=None, *, noise_gain=None, **kwargs) -> None:
         if noise_gain is None:

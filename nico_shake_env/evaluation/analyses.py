@@ -12,7 +12,17 @@ import numpy as np
 from policies import Episode, FillRulePolicy, InfoGainPolicy, fit_confusions, rollout
 
 from ..stats import paired_bootstrap
-from .baselines import condition_edges, condition_key, condition_range, condition_rules, fill_rules, one_movement, rules
+from .baselines import (
+    COST,
+    TRUTH,
+    condition_edges,
+    condition_key,
+    condition_range,
+    condition_rules,
+    fill_rules,
+    one_movement,
+    rules,
+)
 from .play import episode_plan, play, replay_env
 
 __all__ = ["BIN_COUNTS", "BIN_TOLERANCE", "analyse", "bin_of", "choose_bins", "choose_rules", "fill_oracle",
@@ -41,32 +51,41 @@ def bin_of(values, edges: list[float]) -> np.ndarray:
     return np.searchsorted(np.asarray(edges, dtype=float), values, side="right")
 
 
-def _choose_bins(runs: dict[str, list[Episode]], key: str, edges: list[float], spread: tuple[float, float]
-                 ) -> tuple[list[str], dict]:
-    """On ``runs``' episodes of the one-movement rules: per cost bin the rule of highest mean return at that bin's
-    mean cost, and per material and bin the same: (by_bin, by_material_bin).
+def _bin_returns(runs: dict[str, list[Episode]], key: str, edges: list[float], mask: np.ndarray,
+                 spread: tuple[float, float] | None) -> np.ndarray:
+    """The mean return (rules, bins) of each rule of ``runs`` (episodes of the one-movement rules) in each bin of
+    the condition ``key`` that ``edges`` cut, over the episodes ``mask`` selects.
 
-    These rules do not read the cost, so an episode's return at any cost is known, ``answer - cost * seconds``:
-    every episode of the agent's data prices each bin (choosing on each bin's own few episodes would choose on
-    noise). ``spread``: the costs' range (low, high), log-uniform as the env draws them."""
-    if key != "cost_per_second":
-        raise ValueError(f"rules per condition {key!r}: only the cost per second is binned")
+    The cost per second is priced, not counted: these rules do not read it, so an episode's return at any cost is
+    known, ``answer - cost * seconds``, and every episode prices each bin at its mean cost (``spread``: the costs'
+    range, log-uniform as the env draws them; choosing on each bin's own few episodes would choose on noise). Any
+    other condition (the room's level) changes what is heard: a bin's rule is scored on the episodes in it, and an
+    empty bin on all of ``mask``'s."""
     names = list(runs)
-    seconds = np.array([[e.seconds for e in runs[n]] for n in names])  # (rules, episodes)
-    answers = np.array([[e.ret for e in runs[n]] for n in names]) + seconds * [[e.cost_per_second for e in runs[n]]
-                                                                              for n in names]
+    rets = np.array([[e.ret for e in runs[n]] for n in names])  # (rules, episodes)
+    if key == COST:
+        seconds = np.array([[e.seconds for e in runs[n]] for n in names])
+        answers = rets + seconds * [[e.cost_per_second for e in runs[n]] for n in names]
+        bounds = np.log10([spread[0], *edges, spread[1]])
+        costs = [(10 ** hi - 10 ** lo) / ((hi - lo) * np.log(10)) if hi > lo else 10 ** lo  # a log-uniform's mean
+                 for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)]
+        return np.stack([answers[:, mask].mean(axis=1) - c * seconds[:, mask].mean(axis=1) for c in costs], axis=1)
+    bins = bin_of([getattr(e, key) for e in runs[names[0]]], edges)
+    return np.stack([rets[:, mask & (bins == b) if np.any(mask & (bins == b)) else mask].mean(axis=1)
+                     for b in range(len(edges) + 1)], axis=1)
+
+
+def _choose_bins(runs: dict[str, list[Episode]], key: str, edges: list[float],
+                 spread: tuple[float, float] | None = None) -> tuple[list[str], dict]:
+    """On ``runs``' episodes of the one-movement rules: per bin of the condition ``key`` the rule of highest mean
+    return there (:func:`_bin_returns`), and per material and bin the same: (by_bin, by_material_bin)."""
+    names = list(runs)
     materials = np.array([e.material for e in runs[names[0]]])
-    bounds = np.log10([spread[0], *edges, spread[1]])
-    # the mean of a log-uniform cost over each bin
-    costs = [(10 ** hi - 10 ** lo) / ((hi - lo) * np.log(10)) if hi > lo else 10 ** lo
-             for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)]
 
-    def best(cost: float, mask: np.ndarray) -> str:
-        return names[int(np.argmax(answers[:, mask].mean(axis=1) - cost * seconds[:, mask].mean(axis=1)))]
+    def best(mask: np.ndarray) -> list[str]:
+        return [names[i] for i in np.argmax(_bin_returns(runs, key, edges, mask, spread), axis=0)]
 
-    everything = np.ones(len(materials), dtype=bool)
-    return ([best(c, everything) for c in costs],
-            {m: [best(c, materials == m) for c in costs] for m in sorted(set(materials))})
+    return best(np.ones(len(materials), dtype=bool)), {m: best(materials == m) for m in sorted(set(materials))}
 
 
 def _bins_return(runs: dict[str, list[Episode]], by_bin: list[str], key: str, edges: list[float]) -> float:
@@ -75,22 +94,36 @@ def _bins_return(runs: dict[str, list[Episode]], by_bin: list[str], key: str, ed
     return float(np.mean([runs[by_bin[b]][i].ret for i, b in enumerate(bins)]))
 
 
+def _edges(env, key: str, bins: int, runs: dict[str, list[Episode]]) -> list[float]:
+    """:func:`~.baselines.condition_edges` of ``key`` over the values ``runs``' episodes hold."""
+    return condition_edges(env, key, bins, [getattr(e, key) for e in next(iter(runs.values()))])
+
+
 def choose_bins(env, agent_runs: dict[str, list[Episode]], validation_runs: dict[str, list[Episode]]) -> dict:
     """The rule per observed condition: bins of :data:`BIN_COUNTS`, each count's rules chosen on ``agent_runs``
     and scored on ``validation_runs`` (the one-movement rules' episodes there); the count chosen is the first whose
     halving (twice the bins) changes the validation return by less than :data:`BIN_TOLERANCE`. Returns
-    ``{"key", "bins", "edges", "by_bin", "by_material_bin", "validation_return": {bins: return}}``."""
-    key, spread = condition_key(env), condition_range(env)
+    ``{"key", "bins", "edges", "by_bin", "by_material_bin", "validation_return": {bins: return}}``, and where the
+    condition is heard, not set (the room's level), ``"truth"``: the same bins of the truth behind it
+    (:data:`~.baselines.TRUTH`, the noise gain) and each material's rule per bin of it, which the noise oracle
+    plays."""
+    key = condition_key(env)
+    spread = condition_range(env) if key == COST else None
     scores, choices = {}, {}
     for n in BIN_COUNTS:
-        edges = condition_edges(env, n)
+        edges = _edges(env, key, n, agent_runs)
         choices[n] = (edges, *_choose_bins(agent_runs, key, edges, spread))
         scores[n] = _bins_return(validation_runs, choices[n][1], key, edges)
     halved = zip(BIN_COUNTS[:-1], BIN_COUNTS[1:], strict=True)
     n = next((n for n, m in halved if abs(scores[m] - scores[n]) < BIN_TOLERANCE), BIN_COUNTS[-1])
     edges, by_bin, by_material_bin = choices[n]
-    return {"key": key, "bins": n, "edges": edges, "by_bin": by_bin, "by_material_bin": by_material_bin,
-            "validation_return": {str(k): v for k, v in scores.items()}}
+    out = {"key": key, "bins": n, "edges": edges, "by_bin": by_bin, "by_material_bin": by_material_bin,
+           "validation_return": {str(k): v for k, v in scores.items()}}
+    if key in TRUTH:
+        truth_edges = _edges(env, TRUTH[key], n, agent_runs)
+        out["truth"] = {"key": TRUTH[key], "edges": truth_edges,
+                        "by_material_bin": _choose_bins(agent_runs, TRUTH[key], truth_edges)[1]}
+    return out
 
 
 def choose_rules(agent_data: Path, task: dict, *, noise_gain: float = 0.0, capsules=None, episodes: int = 4,
@@ -134,7 +167,7 @@ def choose_rules(agent_data: Path, task: dict, *, noise_gain: float = 0.0, capsu
             heard += rollout(fill_rules(one, _choose_fill(others)), env, fold)
             if conditions is not None:
                 key, edges = conditions["key"], conditions["edges"]
-                by_bin = _choose_bins(others, key, edges, condition_range(env))[0]
+                by_bin = _choose_bins(others, key, edges, condition_range(env) if key == COST else None)[0]
                 binned += rollout(condition_rules(one, key, edges, by_bin), env, fold)
         runs[InfoGainPolicy.name], runs[FillRulePolicy.name] = crossed, heard
         if conditions is not None:

@@ -2,7 +2,7 @@
 threshold ``tau``, a sequential probability ratio stop, NICO's vote rule and its rounds rule, each at every movement
 of the env's grid (``fixed-3@45deg-1.5Hz``), greedy information gain with confusions fitted on the agent's data
 (``infogain``), the rule per fill heard (``fill-rules``), on a task whose conditions change the rule per observed
-condition (``cost_per_second-rules-4``), and random."""
+condition bin (``cost_per_second-rules-4``, ``room_level_dbfs-rules-8``), and random."""
 
 from __future__ import annotations
 
@@ -22,10 +22,11 @@ from policies import (
 
 from .. import ShakeCommand
 
-__all__ = ["LOG_RATIOS", "ONE_MOVEMENT", "THRESHOLDS", "condition_edges", "condition_key", "condition_range",
-           "condition_rules",
-           "fill_rules", "one_movement", "rules"]
+__all__ = ["COST", "LOG_RATIOS", "ONE_MOVEMENT", "THRESHOLDS", "TRUTH", "condition_edges", "condition_key",
+           "condition_range", "condition_rules", "fill_rules", "one_movement", "rules"]
 
+COST = "cost_per_second"  # the one condition whose bins are priced, not counted (see analyses._choose_bins)
+TRUTH = {"room_level_dbfs": "noise_gain"}  # the truth behind an observed condition, which only oracles know
 THRESHOLDS = (0.5, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99)
 LOG_RATIOS = (1.0, 2.0, 3.0, 4.0, 6.0, 8.0)  # the probability ratio stop's thresholds on log(p1 / p2)
 # the rules that shake one movement until they commit
@@ -66,21 +67,25 @@ def fill_rules(one_movement_rules: list, fill: dict) -> FillRulePolicy:
 
 
 def condition_key(env) -> str | None:
-    """The ``info`` key of the condition that changes from episode to episode on ``env`` (None: none does)."""
-    return "cost_per_second" if getattr(env.unwrapped, "cost_spread", 0.0) > 0 else None
+    """The ``info`` key of the observed condition that changes from episode to episode on ``env``: the cost per
+    second on NicoShakeHurried-v0, the room's level on NicoShakeNoisyRoom-v0 (None: none does)."""
+    return getattr(env.unwrapped, "changing_condition", None)
 
 
 def condition_range(env) -> tuple[float, float]:
-    """The range (low, high) of ``env``'s changing condition: its costs per second."""
+    """The range (low, high) of ``env``'s costs per second."""
     inner = env.unwrapped
     return inner.cost_per_second * 10.0 ** -inner.cost_spread, inner.cost_per_second * 10.0 ** inner.cost_spread
 
 
-def condition_edges(env, bins: int) -> list[float]:
-    """The inner edges of ``bins`` equal bins over :func:`condition_range` (the cost per second: equal on a log
-    scale)."""
-    low, high = np.log10(condition_range(env))
-    return (10.0 ** np.linspace(low, high, bins + 1)[1:-1]).tolist()
+def condition_edges(env, key: str, bins: int, values) -> list[float]:
+    """The inner edges of ``bins`` bins of the condition ``key`` (an :class:`~policies.Episode` field): the cost per
+    second's equal on a log scale over :func:`condition_range`, as it is drawn; any other's (the room's level, the
+    noise gain) at the quantiles of ``values`` (the agent data's: as many rooms in every bin)."""
+    if key == COST:
+        low, high = np.log10(condition_range(env))
+        return (10.0 ** np.linspace(low, high, bins + 1)[1:-1]).tolist()
+    return np.quantile(np.asarray(values, dtype=float), np.arange(1, bins) / bins).tolist()
 
 
 def condition_rules(one_movement_rules: list, key: str, edges: list[float], by_bin: list[str]) -> ConditionRulePolicy:

@@ -90,12 +90,14 @@ ROOMS = (0.0, 0.2)  # NicoShakeNoisyRoom-v0's noise gains (nico_shake_env.envs.c
 
 @dataclass(frozen=True)
 class Task:
-    """A task's canonical data: its splits, and the sensing core whose embeddings they ship (a checkpoint; None: the
-    shipped default)."""
+    """A task's canonical data: its splits, the sensing core whose embeddings they ship (a checkpoint; None: the
+    shipped default) and the folder of that core's reports (``classifiers.report``'s: ``calibration/``, its
+    calibration per gain band on held-out hand-overs, and ``fig4-<core>-core/``, each core as the paper's Fig. 4)."""
 
     name: str
     splits: dict[str, Split]
     sensing: str | None = None
+    core_reports: str | None = None
 
 
 TASKS = {t.name: t for t in (
@@ -104,7 +106,7 @@ TASKS = {t.name: t for t in (
         Split("agent-train", (Part(22, 4, ROOMS),), SPLITS["agent-train"].why),
         Split("validation", (Part(30, 4, ROOMS),), SPLITS["validation"].why),
         Split("benchmark", (Part(43, 4, ROOMS), Part(44, 4, ROOMS)), SPLITS["benchmark"].why),
-    )}, str(NOISY_ROOM_CHECKPOINT)),
+    )}, str(NOISY_ROOM_CHECKPOINT), "results/noisy-room"),
 )}
 
 

@@ -25,6 +25,7 @@ import functools
 import importlib
 import inspect
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -36,7 +37,7 @@ from policies import Episode
 from ..cli import ArgumentParser, add_json_option, at_least, refuses_bad_input, write_json
 from ..parallel import EXECUTORS, ordered_map
 from ..stats import iqm, paired_bootstrap, seed_summary, seeds_and_grasps_bootstrap, wilson_interval
-from .data import TASK, TASK_COST, data_path
+from .data import TASK, TASK_COST, TASKS, data_path
 from .zoo import CONF_FILES, conf_file, read_hyperparams
 
 __all__ = ["EPISODES", "RESULTS", "SEEDS", "baselines", "leaderboard_rows", "main", "page", "play_policies", "score"]
@@ -50,6 +51,7 @@ SEEDS = (100, 101, 102, 103, 104)  # training seeds: none of them a tuning trial
 SB3_NAMES = {"ppo": "PPO", "a2c": "A2C", "dqn": "DQN", "qrdqn": "QRDQN", "recurrent-ppo": "RecurrentPPO",
              "maskable-ppo": "MaskablePPO"}
 COLUMNS = ("ret", "correct", "shakes", "seconds")  # what a result file keeps of each episode
+CONDITION_WORDS = {"cost_per_second": "cost", "room_level_dbfs": "room-level"}  # a condition's bins, on the page
 
 
 def _task_kwargs(task: str) -> dict:
@@ -104,8 +106,10 @@ def baselines(task: str = TASK) -> dict:
                                     seed=RULES_SEED, validation_data=data_path(task, "validation"))
     runs, policies = play_policies(task, lambda env: rules(env, confusions, best))
     first = next(iter(runs.values()))
+    conditions = best["conditions"] or {}
+    kept = [k for k in ("cost_per_second", conditions.get("key"), conditions.get("truth", {}).get("key")) if k]
     return {"task": task, **_benchmark(task), "episodes_per_handover": EPISODES, "plan_seed": PLAN_SEED,
-            "chosen_rule": best, "plan": _plan_of(first), "cost_per_second": [e.cost_per_second for e in first],
+            "chosen_rule": best, "plan": _plan_of(first), **{k: [getattr(e, k) for e in first] for k in kept},
             "policies": {name: {"kind": policies[name].kind, **_columns(eps)} for name, eps in runs.items()}}
 
 
@@ -191,22 +195,31 @@ def _learned_row(task: str, algo: str, seeds: list[dict], rule: dict, plan: list
             "return_diff_ci95": list(diff_ci), **bench}
 
 
-def _oracle(base: dict) -> dict:
-    """The fill oracle's episodes: each material's episodes played by its best rule on the agent-train data, per
-    condition bin on a task whose condition changes."""
+def _oracle(base: dict, bins: dict | None) -> dict:
+    """An oracle's episodes: each material's episodes played by its best rule on the agent-train data (the fill
+    oracle), per bin of ``bins`` (``{"key", "edges", "by_material_bin"}``: the chosen rule per condition's bins, or
+    the truth's behind them for the noise oracle) where given."""
     from ..evaluation.analyses import bin_of
 
-    conditions = base["chosen_rule"].get("conditions")
-    if conditions:
-        by_bin = conditions["by_material_bin"]
-        bins = bin_of(base[conditions["key"]], conditions["edges"])
+    if bins:
+        of_bin = bin_of(base[bins["key"]], bins["edges"])
     cols = {k: [] for k in COLUMNS}
     for i, (*_, material) in enumerate(base["plan"]):
-        name = by_bin[material][bins[i]] if conditions else base["chosen_rule"]["by_material"][material]
+        name = bins["by_material_bin"][material][of_bin[i]] if bins else base["chosen_rule"]["by_material"][material]
         rule = base["policies"][name]
         for k in COLUMNS:
             cols[k].append(rule[k][i])
     return cols
+
+
+def _oracles(base: dict) -> dict[str, dict]:
+    """The fill oracle's episodes, and on a task whose heard condition has a truth behind it the noise oracle's:
+    {name: columns}."""
+    conditions = base["chosen_rule"].get("conditions") or {}
+    out = {"fill-oracle": _oracle(base, conditions or None)}
+    if "truth" in conditions:
+        out["noise-oracle"] = _oracle(base, conditions["truth"])
+    return out
 
 
 def leaderboard_rows(results: Path = RESULTS) -> list[dict]:
@@ -218,8 +231,8 @@ def leaderboard_rows(results: Path = RESULTS) -> list[dict]:
         bench = {k: base[k] for k in ("benchmark", "benchmark_manifest_sha256")}
         for name, p in base["policies"].items():
             rows.append(_baseline_row(task, name, p["kind"], p, plan, chosen, bench, base["policies"][chosen]))
-        rows.append(_baseline_row(task, "fill-oracle", "oracle", _oracle(base), plan, chosen, bench,
-                                  base["policies"][chosen]))
+        for name, cols in _oracles(base).items():
+            rows.append(_baseline_row(task, name, "oracle", cols, plan, chosen, bench, base["policies"][chosen]))
         for folder in sorted(p for p in base_file.parent.iterdir() if p.is_dir()):
             seeds = [json.loads(f.read_text()) for f in sorted(folder.glob("seed*.json"))]
             if seeds:
@@ -254,16 +267,18 @@ def _page(rows: list[dict], results: Path, claimed: dict) -> str:
                        f"{ci(r, 'mean_return')} | {ci(r, 'iqm_return')} | {ci(r, 'accuracy')} | "
                        f"{r['mean_shakes']:.2f} | {r['mean_seconds']:.2f} | "
                        f"{diff(r['return_diff'], r['return_diff_ci95'])} |")
-        best = {}
+        best = {}  # the best rule of each kind, and every oracle
         for r in mine:
-            if r["kind"] != "learned" and (r["kind"] not in best or r["mean_return"] > best[r["kind"]]["mean_return"]):
-                best[r["kind"]] = r
+            kind = r["policy"] if r["kind"] == "oracle" else r["kind"]
+            if r["kind"] != "learned" and (kind not in best or r["mean_return"] > best[kind]["mean_return"]):
+                best[kind] = r
         shown = sorted(best.values(), key=lambda r: -r["mean_return"])
         if rule["policy"] != best.get(rule["kind"], rule)["policy"]:
             shown.append(rule)
         for r in shown:
             minus = "" if r["chosen_rule"] else diff(r["return_diff"], r["return_diff_ci95"])
-            out.append(f"| {r['policy']} ({'chosen rule' if r['chosen_rule'] else 'best ' + r['kind']}) | - | - | - "
+            what = "chosen rule" if r["chosen_rule"] else "oracle" if r["kind"] == "oracle" else "best " + r["kind"]
+            out.append(f"| {r['policy']} ({what}) | - | - | - "
                        f"| {ci(r, 'mean_return')} | - | {ci(r, 'accuracy')} | {r['mean_shakes']:.2f} | "
                        f"{r['mean_seconds']:.2f} | {minus} |")
         out += ["", "A learned row's intervals resample training seeds and hand-overs at once (a new seed on new "
@@ -274,9 +289,13 @@ def _page(rows: list[dict], results: Path, claimed: dict) -> str:
         conditions = json.loads((results / task / "baselines.json").read_text())["chosen_rule"].get("conditions")
         if conditions:
             scores = ", ".join(f"{n}: {v:.3f}" for n, v in conditions["validation_return"].items())
-            n = conditions["bins"]
-            out += [f"The rule per cost bin plays {n} bin{'s' if n > 1 else ''}: the first count whose doubling "
-                    f"changes its validation return by less than 0.005 (the return by count of bins: {scores}).", ""]
+            n, what = conditions["bins"], CONDITION_WORDS[conditions["key"]]
+            out += [f"The rule per {what} bin (`{conditions['key']}-rules-{n}`) plays {n} bin{'s' if n > 1 else ''}: "
+                    f"the first count whose doubling changes its validation return by less than 0.005 (the return "
+                    f"by count of bins: {scores}).", ""]
+            if "truth" in conditions:
+                out += [f"The fill oracle plays each material's best rule per {what} bin; the noise oracle the same "
+                        f"per bin of the true `{conditions['truth']['key']}`, which no policy is told.", ""]
         if task in claimed:
             c = claimed[task]
             gap = ("not defined: the oracle's gap is under 0.01 or its interval holds 0" if c["gap_closed"] is None
@@ -287,7 +306,45 @@ def _page(rows: list[dict], results: Path, claimed: dict) -> str:
                     f"minus the chosen rule: {diff(c['oracle_gap'], c['oracle_gap_ci95'])}; share of that gap "
                     f"closed: {gap}.", ""]
         out += [f"![accuracy against seconds]({_pareto_name(results, task)})", ""]
+        if task in TASKS and TASKS[task].core_reports:
+            out += _core_section(Path(TASKS[task].core_reports), results.parent)
     return "\n".join(out)
+
+
+def _core_section(folder: Path, page_dir: Path) -> list[str]:
+    """A task's own sensing core, from its reports in ``folder`` (:class:`~.data.Task`'s ``core_reports``): its
+    calibration per gain band on held-out hand-overs, and one shake's accuracy and weight error per noise gain beside
+    the paper's Fig. 4, for each core reported; links relative to ``page_dir``."""
+    def link(path: Path) -> str:
+        return os.path.relpath(path, page_dir)
+
+    calibration = folder / "calibration" / "report.json"
+    cal = json.loads(calibration.read_text())
+    shakes = list(next(iter(cal["by_gain_band"].values())))
+    out = ["### Its sensing core", "",
+           f"`{cal['checkpoint']}` (how it is trained and measured: "
+           "[docs/paper.md](../docs/paper.md#the-noisy-rooms-core)). Accuracy / 15-bin calibration error of the top "
+           "material after k shakes of a held-out hand-over, per "
+           f"band of the gain it was recorded at ([`{link(calibration)}`]({link(calibration)})); the goal is an error "
+           "of at most 0.05 in every band:", "",
+           "| gain | " + " | ".join(f"{k} shake{'' if k == '1' else 's'}" for k in shakes) + " |",
+           "|---|" + "---|" * len(shakes)]
+    for band, by_k in cal["by_gain_band"].items():
+        out.append(f"| {band} | " + " | ".join(f"{by_k[k]['accuracy']:.3f} / {by_k[k]['ece']:.3f}" for k in shakes)
+                   + " |")
+    files = sorted(folder.glob("fig4-*-core/report.json"))
+    reports = {f.parent.name.removeprefix("fig4-").removesuffix("-core"): json.loads(f.read_text()) for f in files}
+    unit = next(iter(reports.values()))["target"]["unit"]
+    out += ["", "One shake heard alone, on a paper-protocol recording used nowhere else mixed with external noise at "
+            "each gain, as the paper's Fig. 4 (its networks, trained again at every gain: above 0.75 accuracy up to "
+            "0.15, a weight error of about 6 g at 0.1; 0.91 and 3.5 g at 0, its Table I): "
+            + ", ".join(f"[`{link(f)}`]({link(f)})" for f in files), "",
+            "| noise gain | " + " | ".join(f"{name} core: accuracy, weight MAE" for name in reports) + " |",
+            "|---|" + "---|" * len(reports)]
+    for gain in next(iter(reports.values()))["by_noise_gain"]:
+        cells = [r["by_noise_gain"][gain] for r in reports.values()]
+        out.append(f"| {gain} | " + " | ".join(f"{c['accuracy']:.3f}, {c['mae']:.2f} {unit}" for c in cells) + " |")
+    return [*out, ""]
 
 
 def claims(rows: list[dict], results: Path = RESULTS) -> dict:
