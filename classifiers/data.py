@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -12,14 +12,15 @@ from nico_shake_env.dataset import Target
 
 from .clips import Clip
 
-__all__ = ["LoadedData", "load_clips"]
+__all__ = ["LoadedData", "load_clips", "subset"]
 
 
 @dataclass
 class LoadedData:
-    """Clips of a dataset folder, labels indexing ``labels``; ``capsules[i]``, ``takes[i]`` and ``noise_gains[i]`` are
-    clip i's capsule id, take (the manifest's ``handover``) and the external noise mixed into it (NaN: none
-    recorded); ``target`` names what ``Clip.weight_g`` holds."""
+    """Clips of a dataset folder, labels indexing ``labels``; ``capsules[i]``, ``takes[i]``, ``noise_gains[i]`` and
+    ``sha256s[i]``, ``clip_ids[i]`` are clip i's capsule id, take (the manifest's ``handover``), the external noise
+    mixed into it (NaN: none recorded), its audio's sha256 and its id; ``target`` names what ``Clip.weight_g``
+    holds."""
 
     clips: list[Clip]
     labels: tuple[str, ...]
@@ -30,6 +31,15 @@ class LoadedData:
     takes: list[int]
     target: Target
     noise_gains: list[float] = field(default_factory=list)
+    sha256s: list[str] = field(default_factory=list)
+    clip_ids: list[str] = field(default_factory=list)
+
+
+def subset(data: LoadedData, indices) -> LoadedData:
+    """``data`` with only the clips at ``indices``, in that order."""
+    pick = [int(i) for i in indices]
+    per_clip = ("clips", "capsules", "takes", "noise_gains", "sha256s", "clip_ids")
+    return replace(data, **{f: [getattr(data, f)[i] for i in pick] for f in per_clip if getattr(data, f)})
 
 
 def load_clips(path: str | Path, labels: tuple[str, ...] | None = None) -> LoadedData:
@@ -63,4 +73,4 @@ def load_clips(path: str | Path, labels: tuple[str, ...] | None = None) -> Loade
         raise ValueError(f"{path}: clips at several sample rates {sorted(rates)}")
     rate = int(rates.pop()) if rates else int(ds.sample_rate or 48_000)
     return LoadedData(clips, labels, capsules, sha, dict(ds.info), rate, [r.handover for r in ds.rows], ds.target,
-                      [r.noise_gain for r in ds.rows])
+                      [r.noise_gain for r in ds.rows], [r.sha256 for r in ds.rows], [r.clip_id for r in ds.rows])

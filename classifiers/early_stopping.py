@@ -24,6 +24,7 @@ def fit_with_early_stopping(
     patience: int,
     time_limit_s: float | None = None,
     log: Callable[[str], None] | None = None,
+    on_epoch: Callable[[dict], None] | None = None,
 ) -> list[dict]:
     """Train ``model`` in place until the validation loss has not improved for ``patience`` epochs.
 
@@ -39,6 +40,8 @@ def fit_with_early_stopping(
         ``() -> (validation loss, dict of further figures for the history)``.
     time_limit_s : float, optional
         Stop after the epoch that passes this many seconds.
+    log, on_epoch : callable, optional
+        Given each epoch's line (``"epoch 3: train 0.412 val 0.398"``), and its history entry (a progress bar's).
 
     Returns
     -------
@@ -66,6 +69,8 @@ def fit_with_early_stopping(
                         "seconds": time.perf_counter() - start})
         if log:
             log(f"epoch {epoch}: train {history[-1]['train_loss']:.3f} val {val_loss:.3f}")
+        if on_epoch:
+            on_epoch(history[-1])
         if val_loss < best - 1e-4:
             best, best_state, since_best = val_loss, copy.deepcopy(model.state_dict()), 0
         else:

@@ -18,6 +18,7 @@ refused.
 from __future__ import annotations
 
 import json
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -26,13 +27,16 @@ from nico_shake_env.audio.mixing import ExternalNoise
 from nico_shake_env.cli import ArgumentParser, at_least, gain_list, int_list, refuses_bad_input
 
 from .clips import featurize
-from .data import load_clips
+from .data import load_clips, subset
 from .sensing import DEFAULT_CHECKPOINT, SensingCore
-from .train_streaming import accuracy_by_movement, evaluate_streaming
+from .splits import add_split_options, take_indices, test_takes
+from .train_streaming import accuracy_by_movement, evaluate_streaming, recording_errors
 
-__all__ = ["MAX_DROP", "accumulation", "by_gain_band", "by_noise_gain", "main", "movement_table"]
+__all__ = ["MAX_DROP", "SHA_PREFIX", "accumulation", "by_gain_band", "by_noise_gain", "main", "movement_table",
+           "print_target_errors"]
 
 MAX_DROP = 0.02  # evidence accumulates: accuracy may fall at most this much from one shake count to the next
+SHA_PREFIX = 12  # hex digits of each training clip's sha256 a checkpoint keeps (48 bits: a chance match is ~1e-6)
 
 
 def accumulation(by_movement: dict, max_drop: float = MAX_DROP) -> dict:
@@ -88,51 +92,103 @@ def by_noise_gain(core, data, gains, seed: int = 0) -> dict:
         noise, rng = ExternalNoise(g), np.random.default_rng(seed)
         mixed = [c._replace(audio=noise.mix(c.audio, rng, data.sample_rate)) for c in data.clips]
         r = evaluate_streaming(core.model, mixed, core.features, ks=(1,))["1"]
-        out[f"{g:g}"] = {"accuracy": r["accuracy"], "mae": r["weight_mae_g"], "n": r["n"]}
+        out[f"{g:g}"] = {"accuracy": r["accuracy"], "mae": r["target_mae"], "n": r["n"]}
     return out
+
+
+def print_target_errors(errors: dict, target) -> None:
+    """:func:`~classifiers.train_streaming.recording_errors`' figures as lines, in the ``target``'s name and unit."""
+    name, unit = target.name, target.unit
+    if not errors["clips"]:
+        print(f"no {name} values in these clips: no {name} error")
+        return
+    print(f"{name} ({unit}) MAE: {errors['mae_per_clip']:.2f} per clip over all {errors['clips']} clips; "
+          f"{errors['mae_per_recording']:.2f} per recording after all its clips, over {errors['recordings']} "
+          f"recordings\n| clips heard | {name} MAE ({unit}) | recordings |\n|---|---|---|")
+    for k, row in errors["mae_after_k"].items():
+        print(f"| {k} | {row['mae']:.2f} | {row['recordings']} of {errors['recordings']} |")
+
+
+def _overlap(core_path: Path | None, data, heard: np.ndarray) -> list[str]:
+    """The clip ids among ``heard`` (indices into ``data``) whose audio the checkpoint's training heard (its
+    ``metrics.trained_on``; a checkpoint without one is checked by its manifest's sha256 alone)."""
+    from .checkpoint import load_checkpoint
+
+    if core_path is None:
+        with resources.as_file(DEFAULT_CHECKPOINT) as path:
+            payload = load_checkpoint(path)
+    else:
+        payload = load_checkpoint(core_path)
+    trained = payload["metrics"].get("trained_on")
+    if trained is None:
+        same = payload["fingerprint"].get("data_sha256") == data.manifest_sha256
+        return [data.clip_ids[i] for i in heard] if same else []
+    seen = set(trained["clip_sha256_prefixes"])
+    return [data.clip_ids[i] for i in heard if data.sha256s[i][:SHA_PREFIX] in seen]
 
 
 @refuses_bad_input
 def main(argv: list[str] | None = None) -> dict:
     ap = ArgumentParser(prog="python -m classifiers.report", description=__doc__.splitlines()[0])
-    ap.add_argument("--data", type=Path, required=True)
-    ap.add_argument("--checkpoint", type=Path, default=None, help="default: the shipped core")
-    ap.add_argument("--shakes", default="1,2,4,8", help="comma-separated numbers of shakes (default %(default)s)")
+    ap.add_argument("--data", type=Path, required=True, help="the dataset folder to hear")
+    ap.add_argument("--checkpoint", type=Path, default=None, help="the core (default: the shipped core)")
+    add_split_options(ap, "to report on (those the checkpoint's --test-takes held out)")
+    ap.add_argument("--shakes", default="1,2,4,8",
+                    help="comma-separated numbers of shakes for the accuracy and calibration (default: %(default)s)")
     ap.add_argument("--max-shakes", type=int, default=8,
-                    help="the per-movement table's longest run (default %(default)s)")
+                    help="the per-movement table's longest run (default: %(default)s)")
     ap.add_argument("--gain-bands", type=float, default=None, metavar="W",
-                    help="the figures per band of width W of each clip's recorded noise gain (e.g. 0.05)")
+                    help="the figures per band of width W of each clip's recorded noise gain, e.g. 0.05 "
+                         "(default: none)")
     ap.add_argument("--noise-gains", default=None, metavar="LIST",
-                    help="one-shake accuracy and MAE with external noise mixed in at each gain (e.g. 0,0.05,0.1)")
-    ap.add_argument("--out", type=Path, default=None, help="folder to write report.json into")
+                    help="one-shake accuracy and MAE with external noise mixed in at each gain, e.g. 0,0.05,0.1 "
+                         "(default: none)")
+    ap.add_argument("--out", type=Path, default=None, help="folder to write report.json into (default: print only)")
     args = ap.parse_args(argv)
     ks = tuple(int_list("--shakes", args.shakes))
     at_least("--max-shakes", args.max_shakes)
+    tested = test_takes(args)
     core = SensingCore.load(args.checkpoint) if args.checkpoint else SensingCore.load_default()
     try:
         data = load_clips(args.data, labels=core.labels)
     except ValueError as e:
         raise ValueError(f"{e} (the core's labels)") from None
-    if core.fingerprint.get("data_sha256") == data.manifest_sha256:
-        raise ValueError(f"{args.data} is the dataset the core was trained on: report on clips it never heard")
     if data.sample_rate != core.features.sample_rate:
         raise ValueError(f"{args.data} is at {data.sample_rate} Hz, the core hears {core.features.sample_rate} Hz")
+    heard = take_indices(data.takes, tested) if tested else np.arange(len(data.clips))
+    if overlap := _overlap(args.checkpoint, data, heard):
+        raise ValueError(f"{args.data}: {len(overlap)} of the {len(heard)} clips to report on are clips the core "
+                         f"was trained on (the same audio), e.g. {', '.join(overlap[:3])}: report on clips it never "
+                         "heard (--split take --test-takes with the takes its training held out)")
+    data = subset(data, heard)
     feats = featurize(data.clips, core.features)
+    errors = recording_errors(core.model, data.clips, core.features, feats=feats)
+    print_target_errors(errors, data.target)
+    many = len(core.labels) > 1  # a core of one label is always right: no accuracy, no calibration
     by_shakes = evaluate_streaming(core.model, data.clips, core.features, ks=ks, feats=feats)
+    if not many:
+        by_shakes = {k: {f: v for f, v in r.items() if f not in ("accuracy", "ece")} for k, r in by_shakes.items()}
     by_movement = accuracy_by_movement(core.model, data.clips, core.features, max_shakes=args.max_shakes,
-                                       feats=feats)
-    unit = data.target.unit
-    print(f"| shakes | accuracy | ECE | {data.target.name} MAE ({unit}) | {data.target.name} NLL | sequences |\n"
-          "|---|---|---|---|---|---|")
+                                       feats=feats) if many else None
+    name, unit = data.target.name, data.target.unit
+    recordings = len({c.group for c in data.clips})
+    print("\nafter k shakes of one recording (8 random orders each, movements mixed):\n| shakes | "
+          + ("accuracy | ECE | " if many else "") + f"{name} MAE ({unit}) | {name} NLL | sequences |\n|---|"
+          + "---|" * (5 if many else 3))
     for k in ks:
         r = by_shakes[str(k)]
         if r["n"]:
-            print(f"| {k} | {r['accuracy']:.3f} | {r['ece']:.3f} | {r['weight_mae_g']:.2f} | "
-                  f"{r['weight_nll']:.2f} | {r['n']} |")
-    print("\naccuracy after n shakes of one movement from one hand-over:\n" + movement_table(by_movement))
-    grows = accumulation(by_movement)
-    print(f"largest fall from one shake count to the next: {grows['max_drop']:.3f} ({grows['where']}); "
-          f"ending below the start: {grows['ends_below_start'] or 'none'}")
+            print(f"| {k} | " + (f"{r['accuracy']:.3f} | {r['ece']:.3f} | " if many else "")
+                  + f"{r['target_mae']:.2f} | {r['target_nll']:.2f} | {r['n']} |")
+        if r["recordings"] < recordings:
+            print(f"  ({k} shakes: {r['recordings']} of the {recordings} recordings have {k} clips or more; the "
+                  "others are not in this row)")
+    grows = None
+    if many:
+        print("\naccuracy after n shakes of one movement from one recording:\n" + movement_table(by_movement))
+        grows = accumulation(by_movement)
+        print(f"largest fall from one shake count to the next: {grows['max_drop']:.3f} ({grows['where']}); "
+              f"ending below the start: {grows['ends_below_start'] or 'none'}")
     bands = by_gain_band(core, data, args.gain_bands, ks) if args.gain_bands else None
     if bands:
         print("\nby recorded noise gain (accuracy / ECE after k shakes):\n| gain | "
@@ -142,12 +198,13 @@ def main(argv: list[str] | None = None) -> dict:
                                               if row[str(k)]["n"] else "" for k in ks) + " |")
     noisy = by_noise_gain(core, data, gain_list("--noise-gains", args.noise_gains)) if args.noise_gains else None
     if noisy:
-        print(f"\none shake with external noise mixed in:\n| gain | accuracy | {data.target.name} MAE ({unit}) |\n"
+        print(f"\none shake with external noise mixed in:\n| gain | accuracy | {name} MAE ({unit}) |\n"
               "|---|---|---|\n" + "\n".join(f"| {g} | {r['accuracy']:.3f} | {r['mae']:.2f} |"
                                              for g, r in noisy.items()))
     report = {"data": str(args.data), "checkpoint": str(args.checkpoint or DEFAULT_CHECKPOINT),
-              "labels": list(core.labels), "target": data.target.to_dict(), "by_shakes": by_shakes,
-              "by_movement": by_movement, "accumulation": grows, "by_gain_band": bands, "by_noise_gain": noisy}
+              "labels": list(core.labels), "target": data.target.to_dict(), "unit": unit, "test_takes": tested,
+              **errors, "by_shakes": by_shakes, "by_movement": by_movement, "accumulation": grows,
+              "by_gain_band": bands, "by_noise_gain": noisy}
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "report.json").write_text(json.dumps(report, indent=2) + "\n")

@@ -20,7 +20,7 @@ from .features import FeatureSettings
 from .networks import StreamingNet, gaussian_nll, with_new_heads
 
 __all__ = ["RUN_SHARE", "GroupIndex", "TrainResult", "accuracy_by_movement", "clip_probabilities", "draw_sequences",
-           "evaluate_streaming", "group_index", "movement_runs", "train_streaming"]
+           "evaluate_streaming", "group_index", "movement_runs", "recording_errors", "train_streaming"]
 
 RUN_SHARE = 0.5  # of the training sequences: runs of one movement (as fixed shaking hears them); the rest mix
 
@@ -138,6 +138,7 @@ def train_streaming(
     seed: int = 0,
     time_limit_s: float | None = None,
     log: Callable[[str], None] | None = None,
+    on_epoch: Callable[[dict], None] | None = None,
 ) -> TrainResult:
     """Train a :class:`StreamingNet` with the loss taken after every shake of sequences of one group.
 
@@ -162,6 +163,8 @@ def train_streaming(
     init : StreamingNet, optional
         Start from this net (e.g. one trained on the simulator): its encoder and integrator kept, fresh heads
         for ``n_classes`` labels, the input standardiser and target scale refitted on ``train``.
+    log, on_epoch : callable, optional
+        :func:`~classifiers.early_stopping.fit_with_early_stopping`'s: each epoch's line, and its history entry.
     """
     settings = settings or FeatureSettings()
     train, val = as_clips(train), as_clips(val)
@@ -191,7 +194,7 @@ def train_streaming(
         return _sequence_loss(model, val, feats_va, val_seqs, weight_loss_scale, unit_std=True)
 
     history = fit_with_early_stopping(model, batch_losses, val_loss, lr=lr, max_epochs=max_epochs, patience=patience,
-                                      time_limit_s=time_limit_s, log=log)
+                                      time_limit_s=time_limit_s, log=log, on_epoch=on_epoch)
     return TrainResult(model, settings, history, time.perf_counter() - start)
 
 
@@ -226,8 +229,9 @@ def evaluate_streaming(model: StreamingNet, clips: Sequence, settings: FeatureSe
 
     Returns
     -------
-    dict ``{str(k): {"n", "accuracy", "ece", "weight_mae_g", "weight_nll"}}`` (MAE in the target's unit); a
-    group with fewer than ``k`` clips adds nothing to ``k``'s figures.
+    dict ``{str(k): {"n", "recordings", "accuracy", "ece", "target_mae", "target_nll"}}`` (in the target's unit;
+    ``n`` sequences of ``recordings`` groups): a group with fewer than ``k`` clips adds nothing to ``k``'s figures,
+    and ``recordings`` says how many are left.
     """
     clips = as_clips(clips)
     feats = feats if feats is not None else featurize(clips, settings)
@@ -238,7 +242,7 @@ def evaluate_streaming(model: StreamingNet, clips: Sequence, settings: FeatureSe
     for k in ks:
         rows = [r for r, q in enumerate(seqs) if len(q) >= k]
         if not rows:
-            out[str(k)] = {"n": 0}
+            out[str(k)] = {"n": 0, "recordings": 0}
             continue
         p = np.stack([probs_all[r][k - 1] for r in rows])
         y = np.array([clips[seqs[r][0]].material for r in rows])
@@ -249,12 +253,39 @@ def evaluate_streaming(model: StreamingNet, clips: Sequence, settings: FeatureSe
         nll = 0.5 * np.log(2 * np.pi * sd[ok] ** 2) + 0.5 * ((w[ok] - mu[ok]) / sd[ok]) ** 2
         out[str(k)] = {
             "n": len(rows),
+            "recordings": len(rows) // sequences_per_group,
             "accuracy": float((p.argmax(1) == y).mean()),
             "ece": expected_calibration_error(p, y),
-            "weight_mae_g": float(np.abs(w[ok] - mu[ok]).mean()) if ok.any() else float("nan"),
-            "weight_nll": float(nll.mean()) if ok.any() else float("nan"),
+            "target_mae": float(np.abs(w[ok] - mu[ok]).mean()) if ok.any() else float("nan"),
+            "target_nll": float(nll.mean()) if ok.any() else float("nan"),
         }
     return out
+
+
+def recording_errors(model: StreamingNet, clips: Sequence, settings: FeatureSettings,
+                     feats: list[torch.Tensor] | None = None) -> dict:
+    """The target's absolute error over every clip and every recording (group) of ``clips``, none left out:
+    ``mae_per_clip``, each clip heard alone; ``mae_per_recording``, each recording after all its clips, streamed
+    in their order in ``clips`` (the manifest's: as recorded); ``mae_after_k``, ``{str(k): {"mae",
+    "recordings"}}`` after the first k clips, for every k up to the longest recording, each k over the recordings
+    that have k clips. Clips without a target value are skipped (``clips`` counts those scored; None where none
+    has one)."""
+    clips = as_clips(clips)
+    feats = feats if feats is not None else featurize(clips, settings)
+    target = np.array([float(c.weight_g) for c in clips])
+    known = np.flatnonzero(np.isfinite(target))
+    alone = np.array([m[0] for m in _run_sequences(model, feats, [np.array([i]) for i in known])[1]])
+    groups = [g for g in group_index(clips).members if np.isfinite(target[g[0]])]
+    means = _run_sequences(model, feats, groups)[1]
+    after: dict[int, list[float]] = {}
+    for g, mean in zip(groups, means, strict=True):
+        for k in range(1, len(g) + 1):
+            after.setdefault(k, []).append(abs(float(mean[k - 1]) - target[g[0]]))
+    last = [abs(float(mean[len(g) - 1]) - target[g[0]]) for g, mean in zip(groups, means, strict=True)]
+    return {"mae_per_clip": float(np.abs(alone - target[known]).mean()) if len(known) else None,
+            "clips": len(known), "mae_per_recording": float(np.mean(last)) if last else None,
+            "recordings": len(groups),
+            "mae_after_k": {str(k): {"mae": float(np.mean(v)), "recordings": len(v)} for k, v in sorted(after.items())}}
 
 
 def movement_runs(index: GroupIndex, max_shakes: int, orders: int, rng: np.random.Generator) -> list[np.ndarray]:

@@ -406,7 +406,7 @@ def test_report_tables_accuracy_per_movement_and_refuses_the_cores_own_training_
     core.fingerprint = {"data_sha256": hashlib.sha256((grid_data / "manifest.csv").read_bytes()).hexdigest()}
     core.save(tmp_path / "core.pt")
     refused(report_main, ["--data", str(grid_data), "--checkpoint", str(tmp_path / "core.pt")],
-            "is the dataset the core was trained on")
+            r"(\d+) of the \1 clips to report on are clips the core was trained on")
 
 
 def test_accumulation_finds_the_largest_fall_and_a_movement_that_ends_below_its_start():

@@ -88,6 +88,68 @@ def test_an_interrupted_import_resumes_to_the_same_files(src, tmp_path):
     assert not list((tmp_path / "ds" / "audio").glob("*.tmp"))
 
 
+def test_a_failed_new_import_leaves_no_dataset_and_the_same_command_resumes_it(src, tmp_path, monkeypatch):
+    from nico_shake_env.dataset import importer
+
+    real = importer._write
+    calls = []
+
+    def failing(writer, source, *args):  # the second file changes while it is imported
+        calls.append(source.path.name)
+        if len(calls) == 2:
+            raise DatasetError(f"{source.path}: changed while it was being imported; run the import again")
+        return real(writer, source, *args)
+
+    monkeypatch.setattr(importer, "_write", failing)
+    with pytest.raises(DatasetError, match=r"kept in .*\.ds\.importing, which is not a dataset: the same command"):
+        _import(src, tmp_path / "ds")
+    assert not (tmp_path / "ds").exists() and (tmp_path / ".ds.importing").is_dir()
+    monkeypatch.setattr(importer, "_write", real)
+    summary = _import(src, tmp_path / "ds")
+    assert summary.written == 6 and len(open_dataset(tmp_path / "ds")) == 9  # a's 3 clips kept, b's and c's written
+    assert not (tmp_path / ".ds.importing").exists()
+
+
+def test_a_subset_import_takes_the_files_of_some_takes_or_names_and_keeps_their_take(src, tmp_path):
+    summary = _import(src, tmp_path / "takes", takes=[1])
+    assert {r.source for r in open_dataset(tmp_path / "takes").rows} == {"b.wav"}
+    assert summary.left_out == ("a.wav", "c.wav") and "left out: 2" in str(summary)
+    _import(src, tmp_path / "names", include=r"[ac]\.wav")
+    assert {(r.source, r.handover) for r in open_dataset(tmp_path / "names").rows} == {("a.wav", 0), ("c.wav", 0)}
+    with pytest.raises(DatasetError, match=r"no file is left to import by --takes \[7\]"):
+        _import(src, tmp_path / "none", takes=[7])
+    assert not (tmp_path / "none").exists()
+
+
+def test_files_without_labels_are_refused_or_skipped_and_counted(src, tmp_path):
+    _labels_csv(tmp_path / "labels.csv", {k: v for k, v in LABELS.items() if k != "b.wav"})
+    _refused_by_import(src, tmp_path / "ds", DatasetError, r"b\.wav: no label in the labels CSV.*--skip-unlabelled")
+    summary = _import(src, tmp_path / "ds", skip_unlabelled=True)
+    assert {r.source for r in open_dataset(tmp_path / "ds").rows} == {"a.wav", "c.wav"}
+    assert summary.skipped_unlabelled == ("b.wav",) and "files without labels skipped (1): b.wav" in str(summary)
+
+
+def test_a_referencing_import_copies_no_audio_and_checks_its_sources_at_every_read(src, tmp_path):
+    _import(src, tmp_path / "copied")
+    summary = _import(src, tmp_path / "ref", reference=True)
+    assert summary.clips == 9 and not list((tmp_path / "ref" / "audio").iterdir())  # no audio copied
+    ref, copied = open_dataset(tmp_path / "ref"), open_dataset(tmp_path / "copied")
+    assert ref.info["audio"] == "referenced" and ref.has_audio and ref.verify().read == 9
+    for i in range(len(ref)):  # the clips the copy holds (its 24-bit FLAC aside)
+        np.testing.assert_allclose(ref.audio(i), copied.audio(i), atol=2e-7)
+    assert _import(src, tmp_path / "ref", reference=True).written == 0  # a rerun resumes: nothing to write
+    _wav(src / "b.wav", seed=9)  # the source changes where it is
+    fresh = open_dataset(tmp_path / "ref")
+    b = next(i for i, r in enumerate(fresh.rows) if r.source == "b.wav")
+    with pytest.raises(DatasetError, match=r"b_c000\).*b\.wav\): the source recording changed since it was imported"):
+        fresh.audio(b)
+    (src / "b.wav").unlink()
+    with pytest.raises(DatasetError, match="the source recording is missing"):
+        open_dataset(tmp_path / "ref").audio(b)
+    _refused_by_import(src, tmp_path / "ref", DatasetError, "cannot resume, the dataset was made with other settings",
+                       reference=False)
+
+
 def _relabel(**rows):
     """Write the labels CSV with other labels for some files (``b=(material, weight_g, take, capsule_id)``)."""
     return lambda src: _labels_csv(src.parent / "labels.csv", {**LABELS, **{f"{k}.wav": v for k, v in rows.items()}})

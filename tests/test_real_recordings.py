@@ -94,19 +94,59 @@ def ramp(tmp_path_factory):
     return root
 
 
-def test_streaming_core_trains_from_the_sim_core_and_reports_on_an_imported_label_set(ramp, tmp_path, refused):
+def test_streaming_core_trains_and_reports_on_held_out_takes_of_one_import(ramp, tmp_path, refused):
     metrics = train_default_main(["--data", str(ramp / "cut"), "--out", str(tmp_path / "ramp.pt"), "--max-epochs", "2",
-                                  "--init", str(DEFAULT_CHECKPOINT)])
+                                  "--init", str(DEFAULT_CHECKPOINT), "--split", "take", "--test-takes", "4",
+                                  "--no-progress"])
     labels = ("messing_nut_M4", "plastic_spheres", "screws", "steel_nut_M3", "steel_nut_M4")
     core = SensingCore.load(tmp_path / "ramp.pt")
     assert core.labels == labels and core.prior().probs.shape == (5,)
     assert metrics["init"]["fingerprint"]["sim_version"] is not None and core.fingerprint["sim_version"] is None
-    report = report_main(["--data", str(ramp / "hop"), "--checkpoint", str(tmp_path / "ramp.pt"), "--out",
-                          str(tmp_path / "report")])
+    trained = metrics["trained_on"]
+    assert (trained["train_takes"], trained["validation_takes"], trained["test_takes"]) == ([1, 2, 3], [1, 2, 3], [4])
+    data = open_dataset(ramp / "cut")
+    held = {r.material for r in data.rows if r.group in trained["validation_recordings"]}
+    assert held == set(labels) and len(trained["validation_recordings"]) == len(labels)  # a recording of each
+    report = report_main(["--data", str(ramp / "cut"), "--checkpoint", str(tmp_path / "ramp.pt"), "--split", "take",
+                          "--test-takes", "4", "--out", str(tmp_path / "report")])
     assert report["labels"] == list(labels) and 0 <= report["by_shakes"]["1"]["accuracy"] <= 1
+    assert report["clips"] == 0 and report["mae_per_clip"] is None  # materials alone: no target to score
     assert list(report["by_movement"]) == [""]  # imported audio: movement unknown
+    for data_dir in ("cut", "hop"):  # every take, the trained ones among them; the same audio imported again
+        refused(report_main, ["--data", str(ramp / data_dir), "--checkpoint", str(tmp_path / "ramp.pt")],
+                "clips to report on are clips the core was trained on")
     refused(report_main, ["--data", str(ramp / "hop")],  # the shipped core knows the ten materials only
             r"materials \['messing_nut_M4'.*not in the label list.*core's labels")
+    refused(report_main, ["--data", str(ramp / "cut"), "--checkpoint", str(tmp_path / "ramp.pt"), "--split", "take",
+                          "--test-takes", "9"],
+            r"--test-takes: takes \[9\] are not in the data, whose takes are \[1, 2, 3, 4\]")
+
+
+def test_a_numeric_target_validates_on_a_recording_of_every_label_and_reports_in_its_unit(matchbox, tmp_path, capsys):
+    root, _ = matchbox
+    data = open_dataset(root)
+    assert {r.capsule_id for r in data.rows} == {"matches"}  # one capsule id for the whole dataset, as imported
+    count_of = {r.group: r.weight_g for r in data.rows}
+    metrics = train_default_main(["--data", str(root), "--out", str(tmp_path / "plain.pt"), "--max-epochs", "1"])
+    held = metrics["trained_on"]["validation_recordings"]
+    assert sorted(count_of[g] for g in held) == [float(c) for c in COUNTS]  # one whole recording of every count
+    metrics = train_default_main(["--data", str(root), "--out", str(tmp_path / "take.pt"), "--max-epochs", "1",
+                                  "--split", "take", "--test-takes", "3"])
+    held = metrics["trained_on"]["validation_recordings"]
+    assert sorted(count_of[g] for g in held) == [float(c) for c in COUNTS] and metrics["test_clips"] == 8
+    assert "calibration" not in metrics and metrics["target_errors"]["recordings"] == len(COUNTS)
+    out = capsys.readouterr().out
+    assert "matches (count) MAE" in out and "epoch 1:" not in out  # a progress bar, not lines
+    report = report_main(["--data", str(root), "--checkpoint", str(tmp_path / "take.pt"), "--split", "take",
+                          "--test-takes", "3", "--shakes", "1,2,3", "--out", str(tmp_path / "report")])
+    assert report["target"] == {"name": "matches", "unit": "count"} and report["unit"] == "count"
+    assert (report["clips"], report["recordings"]) == (8, 4)  # every clip of take 3, none dropped
+    assert report["mae_after_k"].keys() == {"1", "2"}
+    assert all(row["recordings"] == 4 for row in report["mae_after_k"].values())
+    assert report["mae_after_k"]["2"]["mae"] == pytest.approx(report["mae_per_recording"])
+    assert "accuracy" not in report["by_shakes"]["1"] and report["by_movement"] is None  # one label: no accuracy
+    assert report["by_shakes"]["3"]["recordings"] == 0
+    assert "3 shakes: 0 of the 4 recordings have 3 clips or more" in capsys.readouterr().out
 
 
 def test_paper_material_net_starts_from_a_saved_one(ramp, tmp_path, refused):

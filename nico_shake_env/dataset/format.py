@@ -3,8 +3,9 @@
 One row of ``manifest.csv`` per clip, the columns of :data:`MANIFEST_COLUMNS`. ``dataset.json`` says what holds
 for the whole set (format version, backend and its settings, seed, protocol, the label list in
 ``materials``, ``target``: the name and unit of the number the ``weight_g`` column holds, and ``audio``:
-``"present"``, or ``"absent"`` for a set that ships shake embeddings only, with the ``record_command`` that makes
-its audio). See ``recordings/README.md``.
+``"present"``, ``"absent"`` for a set that ships shake embeddings only, with the ``record_command`` that makes
+its audio, or ``"referenced"`` for an import that cut its clips from the source recordings where they are, checked
+against their sha256 at every read). See ``recordings/README.md``.
 """
 
 from __future__ import annotations
@@ -82,7 +83,7 @@ def read_info(path: Path) -> dict:
 _INFO_TYPES = {  # dataset.json field: (the types it may have, what it must be, said in an error)
     "materials": (list, "a list of distinct non-empty strings"), "backend": (str, "a string"),
     "backend_settings": (dict, "an object"), "sample_rate": (int, "a positive integer"),
-    "audio": (str, '"present" or "absent"'), "record_command": (str, "a string"),
+    "audio": (str, '"present", "absent" or "referenced"'), "record_command": (str, "a string"),
 }
 
 
@@ -101,7 +102,7 @@ def check_info(info: dict, *, where: str) -> dict:
         elif name == "sample_rate":
             good = good and value > 0
         elif name == "audio":
-            good = value in ("present", "absent")
+            good = value in ("present", "absent", "referenced")
         if not good:
             raise DatasetError(f"{where}: field {name!r} must be {what}, got {value!r}")
     if info.get("backend") == "sim" and recorded_sim_version(info) is None:
@@ -111,8 +112,9 @@ def check_info(info: dict, *, where: str) -> dict:
 
 
 def audio_present(info: dict) -> bool:
-    """Whether a ``dataset.json`` says its clips' audio is in ``audio/`` (``"audio": "absent"``: embeddings only)."""
-    return info.get("audio", "present") == "present"
+    """Whether a ``dataset.json`` says its clips' audio can be read: in ``audio/``, or ``"referenced"`` in the
+    source recordings (``"absent"``: shake embeddings only)."""
+    return info.get("audio", "present") in ("present", "referenced")
 
 
 def check_clip_id(clip_id: str, *, where: str) -> None:

@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import hashlib
 import io
 import math
 import numbers
@@ -42,14 +41,12 @@ from collections.abc import Callable, Collection, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-import soundfile as sf
 from tqdm import tqdm
 
-from ..audio.resample import resample
-from ..cli import ArgumentParser, refuses_bad_input
+from ..cli import ArgumentParser, int_list, refuses_bad_input
 from ..recording import SAMPLE_RATE
 from .format import GRAMS, ClipRow, DatasetError, Target
+from .sources import clip_of, source_audio
 from .writer import DatasetWriter
 
 __all__ = ["ON_CHANGE", "ImportSummary", "import_folder", "main", "parse_target"]
@@ -65,8 +62,8 @@ _CLIP_ID = re.compile(r"(.+)_c[0-9]{3,}")  # <stem>_cNNN
 class ImportSummary:
     """What an import did: ``files`` read, ``clips`` in the dataset from them (``written`` now), the
     ``dropped_tails`` (files whose last ``dropped_s`` seconds in all were shorter than a clip and left out),
-    the ``changed`` sources whose clips were replaced or removed, and the ``ignored_labels`` (labels CSV rows for
-    files not in SRC)."""
+    the ``changed`` sources whose clips were replaced or removed, the ``ignored_labels`` (labels CSV rows for
+    files not in SRC), the files ``skipped_unlabelled`` and those ``left_out`` by ``takes`` or ``include``."""
 
     root: Path
     files: int
@@ -76,6 +73,8 @@ class ImportSummary:
     written: int = 0
     changed: tuple[str, ...] = ()
     ignored_labels: tuple[str, ...] = ()
+    skipped_unlabelled: tuple[str, ...] = ()
+    left_out: tuple[str, ...] = ()
 
     def __str__(self) -> str:
         text = (f"dataset in {self.root}: {self.clips} clips from {self.files} files ({self.written} written now); "
@@ -84,6 +83,11 @@ class ImportSummary:
             text += f"; clips of changed sources replaced or removed ({len(self.changed)}): {_listed(self.changed)}"
         if self.ignored_labels:
             text += f"; labels of files not in SRC ignored ({len(self.ignored_labels)}): {_listed(self.ignored_labels)}"
+        if self.skipped_unlabelled:
+            text += (f"; files without labels skipped ({len(self.skipped_unlabelled)}): "
+                     f"{_listed(self.skipped_unlabelled)}")
+        if self.left_out:
+            text += f"; files outside --takes/--include left out: {len(self.left_out)}"
         return text
 
 
@@ -178,16 +182,17 @@ def _pattern_labels(pattern: str, needed: dict[str, str], files: list[Path], col
 
 
 def _labels(files: list[Path], labels_csv: str | Path | None, pattern: str | None,
-            needed: dict[str, str], column: str) -> dict[str, dict[str, str | None]]:
-    """Each file's labels by name (and the labels CSV's rows for other files); refused unless every file has some."""
+            needed: dict[str, str], column: str, skip_unlabelled: bool) -> dict[str, dict[str, str | None]]:
+    """Each file's labels by name (and the labels CSV's rows for other files); refused unless every file has some,
+    or ``skip_unlabelled``."""
     if labels_csv is not None:
         labels, why = _csv_labels(Path(labels_csv), needed), f"no label in the labels CSV {labels_csv}"
     else:
         labels = _pattern_labels(pattern, needed, files, column)
         why = f"file name does not match the pattern {pattern!r}"
-    if unlabelled := [p.name for p in files if p.name not in labels]:
-        raise DatasetError(f"{_listed(unlabelled)}: {why}; every file in {files[0].parent} needs labels. Nothing "
-                           "was written")
+    if (unlabelled := [p.name for p in files if p.name not in labels]) and not skip_unlabelled:
+        raise DatasetError(f"{_listed(unlabelled)}: {why}; every file in {files[0].parent} needs labels (or give "
+                           "--skip-unlabelled, or --include the files to import). Nothing was written")
     return labels
 
 
@@ -227,33 +232,9 @@ def _fields(path: Path, label: dict[str, str | None], take: int, column: str, ma
 
 
 # ---- audio -----------------------------------------------------------------------------------------------------
-def _source_audio(path: Path, sample_rate: int, channels: tuple[int, int] | None) -> tuple[np.ndarray, str]:
-    """A source's checked audio at ``sample_rate`` on its two channels, and the sha256 of the file."""
-    try:
-        data = path.read_bytes()
-        audio, rate = sf.read(io.BytesIO(data), dtype="float32", always_2d=True)
-    except (OSError, sf.LibsndfileError, RuntimeError) as e:
-        raise DatasetError(f"{path}: unreadable audio ({e})") from None
-    if not len(audio):
-        raise DatasetError(f"{path}: no audio (0 frames)")
-    if not np.isfinite(audio).all():
-        raise DatasetError(f"{path}: NaN or inf samples")
-    if (peak := float(np.abs(audio).max())) > 1.0:
-        raise DatasetError(f"{path}: samples beyond full scale (peak {peak:.3g}, {20 * math.log10(peak):+.1f} dBFS), "
-                           "which the dataset cannot hold; scale the recording to within ±1")
-    left_right = channels or ((0, 0) if audio.shape[1] == 1 else (0, 1))  # only given channels can be missing
-    if max(left_right) >= audio.shape[1]:
-        raise DatasetError(f"{path}: has {audio.shape[1]} channels, too few for --channels {left_right[0]},"
-                           f"{left_right[1]} (channels count from 0)")
-    audio = audio[:, list(left_right)]
-    if rate != sample_rate:  # resampling a full-scale recording overshoots a little: a recorder clips there
-        audio = np.clip(resample(audio, rate, sample_rate), -1.0, 1.0)
-    return audio, hashlib.sha256(data).hexdigest()
-
-
 def _plan(path: Path, fields: dict, n: int, hop: int, sample_rate: int, channels: tuple[int, int] | None) -> _Source:
     """Check ``path``'s audio and say where its clips of ``n`` samples start."""
-    audio, digest = _source_audio(path, sample_rate, channels)
+    audio, digest = source_audio(path, sample_rate, channels)
     frames = max(len(audio), n)
     starts = range(0, frames - n + 1, hop)
     return _Source(path, {**fields, "source_sha256": digest}, starts, frames - starts[-1] - n)
@@ -264,13 +245,12 @@ def _write(writer: DatasetWriter, source: _Source, n: int, sample_rate: int, cha
     todo = [k for k, clip_id in enumerate(source.clip_ids) if clip_id not in writer.done]
     if not todo:
         return 0
-    audio, digest = _source_audio(source.path, sample_rate, channels)
+    audio, digest = source_audio(source.path, sample_rate, channels)
     if digest != source.fields["source_sha256"]:
         raise DatasetError(f"{source.path}: changed while it was being imported; run the import again")
-    audio = np.pad(audio, ((0, max(0, n - len(audio))), (0, 0)))
     for k in todo:
         start = source.starts[k]
-        writer.add(audio[start : start + n], sample_rate, clip_id=source.clip_ids[k], shake_index=k,
+        writer.add(clip_of(audio, start, n), sample_rate, clip_id=source.clip_ids[k], shake_index=k,
                    start_sample=start, **source.fields)
     return len(todo)
 
@@ -351,9 +331,16 @@ def import_folder(
     target: str | None = None,
     material: str | None = None,
     on_change: str = "refuse",
+    takes: Collection[int] | None = None,
+    include: str | None = None,
+    skip_unlabelled: bool = False,
+    reference: bool = False,
     progress: bool = True,
 ) -> ImportSummary:
     """Import every audio file in ``src`` into the dataset ``out`` (or resume that import).
+
+    A new dataset is written into a hidden sibling folder, ``.<out>.importing``, and renamed to ``out`` once
+    whole: an import that fails leaves no folder that looks like a dataset, and the same command resumes it.
 
     Parameters
     ----------
@@ -369,6 +356,15 @@ def import_folder(
         The material of every file whose labels name none.
     on_change : ``"refuse"`` or ``"reimport"``
         What a rerun does with sources changed since they were imported (module docstring).
+    takes, include : optional
+        Import only the files of these takes, and only those whose name matches the regular expression
+        ``include`` (whole name); takes are numbered over every file of SRC, so a subset keeps the numbers the
+        whole folder has.
+    skip_unlabelled : bool
+        Leave out the files the labels do not cover (counted and named in the summary) instead of refusing.
+    reference : bool
+        Copy no audio: the manifest references each clip in its source, which stays where it is and is checked
+        against its sha256 whenever a clip is read (``dataset.json``'s ``"audio": "referenced"``).
     """
     src, out = Path(src), Path(out)
     if (labels_csv is None) == (pattern is None):
@@ -382,14 +378,26 @@ def import_folder(
     needed = {"material": "or give --material"} if material is None else {}
     if target is not None:
         needed[column] = "the --target column"
-    files = _audio_files(src, out)
-    labels = _labels(files, labels_csv, pattern, needed, column)
-    fields = [_fields(p, labels[p.name], take, column, material) for take, p in enumerate(files)]
-    sources = [_plan(p, f, n, hop, sample_rate, channels)
-               for p, f in zip(tqdm(files, desc="checking", unit="file", disable=not progress), fields, strict=True)]
+    every = _audio_files(src, out)
+    labels = _labels(every, labels_csv, pattern, needed, column, skip_unlabelled)
+    unlabelled = tuple(p.name for p in every if p.name not in labels)
+    fields = {p.name: _fields(p, labels[p.name], take, column, material) for take, p in enumerate(every)
+              if p.name in labels}
+    chosen = _chosen(fields, takes, include)
+    files = [p for p in every if p.name in chosen]
+    if not files:
+        raise DatasetError(f"{src}: no file is left to import by --takes {sorted(takes or [])} and --include "
+                           f"{include!r}. Nothing was written")
+    sources = [_plan(p, fields[p.name], n, hop, sample_rate, channels)
+               for p in tqdm(files, desc="checking", unit="file", disable=not progress)]
     settings = {"source": str(src.resolve()), "clip_s": clip_s, "hop_s": clip_s if hop_s is None else hop_s,
-                "channels": None if channels is None else list(channels), "target_column": column}
-    opening = {"root": out, "info": _info(settings, sample_rate, declared), "audio_format": "flac",
+                "channels": None if channels is None else list(channels), "target_column": column,
+                **({"takes": sorted(takes)} if takes is not None else {}),
+                **({"include": include} if include is not None else {})}
+    fresh = not out.exists() or (out.is_dir() and not any(out.iterdir()))
+    root = out.with_name(f".{out.name}.importing") if fresh else out
+    info = {**_info(settings, sample_rate, declared), **({"audio": "referenced"} if reference else {})}
+    opening = {"root": root, "info": info, "audio_format": "flac",
                "is_planned": _planned({p.stem for p in files})}
     changes = _changes(DatasetWriter.existing(**opening), sources, column)
     if changes and on_change == "refuse":
@@ -404,11 +412,32 @@ def import_folder(
         writer.set_materials(materials)  # as a fresh import of the sources would list them
     for material in materials:
         writer.add_material(material)
-    written = sum(_write(writer, s, n, sample_rate, channels)
-                  for s in tqdm(sources, desc="importing", unit="file", disable=not progress))
+    try:
+        written = sum(_write(writer, s, n, sample_rate, channels)
+                      for s in tqdm(sources, desc="importing", unit="file", disable=not progress))
+    except DatasetError as e:
+        if fresh:
+            raise DatasetError(f"{e} (the clips written so far are kept in {root}, which is not a dataset: the same "
+                               "command resumes the import)") from None
+        raise
+    if fresh:
+        if out.exists():
+            out.rmdir()  # empty, checked above
+        root.rename(out)
     return ImportSummary(out, len(files), sum(len(s.starts) for s in sources), sum(s.tail > 0 for s in sources),
                          sum(s.tail for s in sources) / sample_rate, written, tuple(sorted(changes)),
-                         tuple(sorted(set(labels) - {p.name for p in files})))
+                         tuple(sorted(set(labels) - {p.name for p in every})), unlabelled,
+                         tuple(sorted(set(fields) - chosen)))
+
+
+def _chosen(fields: dict[str, dict], takes: Collection[int] | None, include: str | None) -> set[str]:
+    """The names of the files (of ``fields``, each file's) of ``takes`` whose name matches ``include``."""
+    try:
+        regex = None if include is None else re.compile(include)
+    except re.error as e:
+        raise ValueError(f"include (--include) {include!r} is not a regular expression: {e}") from None
+    return {name for name, f in fields.items()
+            if (takes is None or f["handover"] in takes) and (regex is None or regex.fullmatch(name))}
 
 
 @refuses_bad_input
@@ -434,11 +463,23 @@ def main(argv: list[str] | None = None) -> ImportSummary:
     parser.add_argument("--on-change", default="refuse", choices=ON_CHANGE,
                         help="on a rerun, what to do with sources whose audio or labels changed since they were "
                         "imported, or that are gone: refuse (default), or reimport (replace or remove their clips)")
-    parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--takes", default=None, metavar="LIST",
+                        help="import only the files of these takes, e.g. 1,2,3 (default: every take)")
+    parser.add_argument("--include", default=None, metavar="REGEX",
+                        help=r"import only the files whose whole name matches, e.g. 'box_.*\.wav' (default: all)")
+    parser.add_argument("--skip-unlabelled", action="store_true",
+                        help="leave out the files the labels do not cover, counted in the summary (default: refuse)")
+    parser.add_argument("--reference", action="store_true",
+                        help="copy no audio: clips are read from the sources where they are, checked by sha256 at "
+                             "every read (default: copy each clip into the dataset)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars (default: show them)")
     args = parser.parse_args(argv)
+    takes = None if args.takes is None else int_list("--takes", args.takes, minimum=0)
     summary = import_folder(args.src, args.out, labels_csv=args.labels, pattern=args.pattern, clip_s=args.clip_s,
                             hop_s=args.hop_s, channels=args.channels, target=args.target, material=args.material,
-                            on_change=args.on_change, progress=not args.no_progress)
+                            on_change=args.on_change, takes=takes, include=args.include,
+                            skip_unlabelled=args.skip_unlabelled, reference=args.reference,
+                            progress=not args.no_progress)
     print(summary)
     return summary
 

@@ -23,6 +23,7 @@ from .format import (
     read_info,
     recorded_sim_version,
 )
+from .sources import clip_of, samples_sha256, source_audio
 
 __all__ = ["Dataset", "Verified", "open_dataset"]
 
@@ -68,6 +69,8 @@ class Dataset:
         self.info = check_info(read_info(info_path), where=str(info_path))
         version = self.info["format_version"]
         self.has_audio = audio_present(self.info)
+        self.referenced = self.info.get("audio") == "referenced"
+        self._source: tuple[Path, str, np.ndarray] | None = None  # the last source read (clips come in its order)
         backend = self.info.get("backend")
         self.materials = tuple(self.info.get("materials", ()))
         self.target = Target.of(self.info, where=str(info_path))
@@ -114,7 +117,7 @@ class Dataset:
         if path in self._files:
             raise DatasetError(f"{where}: field 'file' {row.file!r} is row {self._files[path]}'s file too; every clip "
                                "has its own")
-        if self.has_audio and not path.is_file():
+        if self.has_audio and not self.referenced and not path.is_file():
             raise DatasetError(f"{where}: file {row.file!r} is missing")
         self._files[path] = line
         self._line[row.clip_id] = line
@@ -135,6 +138,8 @@ class Dataset:
 
     def audio(self, index: int) -> np.ndarray:
         """The checked audio of clip ``index``: float32 (n_samples, channels)."""
+        if self.referenced:
+            return self._referenced_audio(index)
         row = self.rows[index]
         path = inside(self._resolved, row.file, where=self.where(index))
         where = f"{self.where(index)} ({path})"
@@ -160,8 +165,41 @@ class Dataset:
             raise DatasetError(f"{where}: NaN or inf samples")
         return audio
 
+    def _source_path(self, index: int) -> Path:
+        """Where a referencing dataset's clip ``index`` is cut from: its ``source`` in the imported folder."""
+        name = self.rows[index].source
+        if not name or "/" in name or "\\" in name or name in (".", ".."):
+            raise DatasetError(f"{self.where(index)}: field 'source' {name!r} is not a file name of the imported "
+                               "folder")
+        return Path(self.info["backend_settings"]["source"]) / name
+
+    def _referenced_audio(self, index: int) -> np.ndarray:
+        """Clip ``index`` cut from its source as the import cut it, the source checked against its sha256 and the
+        clip against its samples' sha256."""
+        row, path = self.rows[index], self._source_path(index)
+        where = f"{self.where(index)} ({path})"
+        if self._source is None or self._source[0] != path:
+            if not path.is_file():
+                raise DatasetError(f"{where}: the source recording is missing; this dataset references its sources "
+                                   "where they were imported from: put it back, or import again")
+            channels = self.info["backend_settings"].get("channels")
+            audio, digest = source_audio(path, row.sample_rate, None if channels is None else tuple(channels))
+            self._source = (path, digest, audio)
+        _, digest, audio = self._source
+        if digest != row.source_sha256:
+            raise DatasetError(f"{where}: the source recording changed since it was imported (sha256); import it "
+                               "again (--on-change reimport)")
+        clip = clip_of(audio, row.start_sample, row.n_samples)
+        if samples_sha256(clip) != row.sha256:
+            raise DatasetError(f"{where}: the clip cut from the source is not the one imported (sha256 of its samples)"
+                               "; import it again")
+        return clip
+
     def audio_on_disk(self, index: int) -> bool:
-        """Whether clip ``index``'s audio file is there (always, for a dataset with audio)."""
+        """Whether clip ``index``'s audio file (or, referenced, its source) is there (always, for a dataset with
+        audio)."""
+        if self.referenced:
+            return self._source_path(index).is_file()
         return inside(self._resolved, self.rows[index].file, where=self.where(index)).is_file()
 
     def verify(self) -> Verified:

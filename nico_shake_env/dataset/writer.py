@@ -22,6 +22,7 @@ from .format import (
     read_info,
     sha256_of,
 )
+from .sources import samples_sha256
 
 __all__ = ["DatasetWriter", "write_manifest"]
 
@@ -102,7 +103,11 @@ class DatasetWriter:
                                "written: give a new or empty folder")
         audio = self.root / "audio"
         clips = sorted(audio.iterdir()) if audio.is_dir() else []
-        if not self.root.exists() or (not clips and all(p.name in _SKELETON for p in self.root.iterdir())):
+        if not self.root.exists():
+            return [], False, []
+        # a manifest with rows is a dataset, even with no clip in audio/ (a referencing import's has none)
+        rows = self._manifest.is_file() and len(self._manifest.read_bytes().splitlines()) > 1
+        if not clips and not rows and all(p.name in _SKELETON for p in self.root.iterdir()):
             return [], False, []  # new, empty, or what a run killed before its first clip left
         info_path = self.root / "dataset.json"
         if not info_path.is_file():
@@ -161,7 +166,7 @@ class DatasetWriter:
                 path = self.root / row.file
                 if row.file != f"audio/{row.clip_id}.{self.audio_format}":
                     raise DatasetError(f"{where}: field 'file' {row.file!r} is not the writer's name for its clip")
-                if not path.is_file() or sha256_of(path) != row.sha256:
+                if self.info["audio"] != "referenced" and (not path.is_file() or sha256_of(path) != row.sha256):
                     raise DatasetError(f"{where}: its file is absent or fails its sha256")
             except (DatasetError, StopIteration) as exc:
                 if not last:
@@ -205,7 +210,9 @@ class DatasetWriter:
                 (self.root / row.file).unlink(missing_ok=True)
 
     def add(self, audio: np.ndarray, sample_rate: int, **fields) -> ClipRow:
-        """Write one clip of ``audio`` (samples, channels) and append its row; returns the row.
+        """Write one clip of ``audio`` (samples, channels) and append its row; returns the row. In a dataset whose
+        ``info["audio"]`` is ``"referenced"`` only the row is written, its ``sha256`` that of the samples
+        (:func:`~.sources.samples_sha256`): the clip is read from its source again.
 
         ``fields`` are the manifest columns that are not derived from the audio (clip_id, capsule_id,
         material, weight_g, handover, shake_index, angle_deg, frequency_hz, backend, group, [source,
@@ -226,12 +233,17 @@ class DatasetWriter:
                                f"materials {self.info['materials']}: add_material() first")
         name = f"{clip_id}.{self.audio_format}"
         final = self.root / "audio" / name
-        tmp = final.with_name(name + ".tmp")
-        sf.write(tmp, audio, sample_rate, subtype=SUBTYPES[self.audio_format], format=self.audio_format.upper())
-        row = ClipRow(sample_rate=int(sample_rate), channels=audio.shape[1], n_samples=audio.shape[0],
-                      file=f"audio/{name}", sha256=sha256_of(tmp), **fields)
-        row.check(where=f"clip {clip_id!r}")
-        os.replace(tmp, final)
+        shape = {"sample_rate": int(sample_rate), "channels": audio.shape[1], "n_samples": audio.shape[0],
+                 "file": f"audio/{name}"}
+        if self.info["audio"] == "referenced":  # the clip stays in its source: only its row is written
+            row = ClipRow(**shape, sha256=samples_sha256(audio), **fields)
+            row.check(where=f"clip {clip_id!r}")
+        else:
+            tmp = final.with_name(name + ".tmp")
+            sf.write(tmp, audio, sample_rate, subtype=SUBTYPES[self.audio_format], format=self.audio_format.upper())
+            row = ClipRow(**shape, sha256=sha256_of(tmp), **fields)
+            row.check(where=f"clip {clip_id!r}")
+            os.replace(tmp, final)
         with self._manifest.open("a", newline="") as f:
             csv.DictWriter(f, MANIFEST_COLUMNS).writerow(row.to_csv())
             f.flush()
