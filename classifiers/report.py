@@ -172,14 +172,14 @@ def main(argv: list[str] | None = None) -> dict:
                                        feats=feats) if many else None
     name, unit = data.target.name, data.target.unit
     recordings = len({c.group for c in data.clips})
+    columns = {**({"accuracy": "accuracy", "ece": "ECE"} if many else {}),
+               **({"target_mae": f"{name} MAE ({unit})", "target_nll": f"{name} NLL"} if errors["clips"] else {})}
     print("\nafter k shakes of one recording (8 random orders each, movements mixed):\n| shakes | "
-          + ("accuracy | ECE | " if many else "") + f"{name} MAE ({unit}) | {name} NLL | sequences |\n|---|"
-          + "---|" * (5 if many else 3))
+          + "".join(f"{c} | " for c in columns.values()) + "sequences |\n|---|" + "---|" * (len(columns) + 1))
     for k in ks:
         r = by_shakes[str(k)]
         if r["n"]:
-            print(f"| {k} | " + (f"{r['accuracy']:.3f} | {r['ece']:.3f} | " if many else "")
-                  + f"{r['target_mae']:.2f} | {r['target_nll']:.2f} | {r['n']} |")
+            print(f"| {k} | " + "".join(f"{r[c]:.3f} | " for c in columns) + f"{r['n']} |")
         if r["recordings"] < recordings:
             print(f"  ({k} shakes: {r['recordings']} of the {recordings} recordings have {k} clips or more; the "
                   "others are not in this row)")

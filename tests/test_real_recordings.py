@@ -149,6 +149,24 @@ def test_a_numeric_target_validates_on_a_recording_of_every_label_and_reports_in
     assert "3 shakes: 0 of the 4 recordings have 3 clips or more" in capsys.readouterr().out
 
 
+def test_the_plain_labelling_validates_on_the_recordings_one_capsule_id_per_count_would():
+    from classifiers.clips import Clip
+    from classifiers.splits import core_split
+
+    # 41 counts x 25 takes of 5 clips, as the matchbox the issue tried
+    clips = [Clip(np.zeros((1, 2), np.float32), 0, float(count), f"box_{count}_{take}")
+             for count in range(1, 42) for take in range(1, 26) for _ in range(5)]
+    takes = [int(c.group.rsplit("_", 1)[1]) for c in clips]
+    plain = ["matches"] * len(clips)  # the README's: one capsule id for the whole dataset
+    per_count = [f"box-{int(c.weight_g)}" for c in clips]  # the trick that worked: one capsule id per count
+    for test in (None, [21, 22, 23, 24, 25]):
+        splits = [core_split([c.group for c in clips], capsules, clips, takes, np.random.default_rng(1), test)
+                  for capsules in (plain, per_count)]
+        assert all(np.array_equal(a, b) for a, b in zip(*splits, strict=True))
+        held = {clips[i].group for i in splits[0][1]}
+        assert len(held) == 41 and {clips[i].weight_g for i in splits[0][1]} == set(map(float, range(1, 42)))
+
+
 def test_paper_material_net_starts_from_a_saved_one(ramp, tmp_path, refused):
     from classifiers import FeatureSettings, PaperMaterialNet, save_checkpoint
     from nico_shake_env.capsules import MATERIALS
