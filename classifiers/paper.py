@@ -289,10 +289,10 @@ def run_split(job: tuple) -> dict:
 def main(argv: list[str] | None = None) -> dict:
     ap = ArgumentParser(prog="python -m classifiers.paper", description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, required=True, help="dataset folder (nico_shake_env.dataset)")
-    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--out", type=Path, required=True, help="the folder for results.json, the tables and the plot")
     ap.add_argument("--task", choices=TASKS, default=None,
                     help="the nets to train (default: both where the data has both, else the one it has)")
-    ap.add_argument("--splits", type=int, default=15, help="(default %(default)s)")
+    ap.add_argument("--splits", type=int, default=15, help="train/test splits, each its own nets (default %(default)s)")
     ap.add_argument("--split", choices=SPLITS, default="random",
                     help="recording: leave one recording (group) out, one split per group, --splits ignored; "
                          "take: whole takes held out (default %(default)s)")
@@ -300,20 +300,27 @@ def main(argv: list[str] | None = None) -> dict:
                     help="with --split take: the takes to test, e.g. 4,5 (default: one split per take)")
     ap.add_argument("--init", type=Path, default=None, help="a material net (--save-material) to start from")
     ap.add_argument("--save-material", action="store_true", help="write the first split's material net")
-    ap.add_argument("--noise-sweep", action="store_true")
+    ap.add_argument("--noise-sweep", action="store_true",
+                    help="test at each external-noise gain 0-0.3 as the paper's Fig. 4 (default: no noise)")
     ap.add_argument("--tpe", type=int, default=0, metavar="N",
-                    help="TPE trials, --workers at once (resumable; 0: no search)")
-    ap.add_argument("--tpe-task", choices=("material", "weight"), default="material")
-    ap.add_argument("--max-epochs", type=int, default=50, help="(default %(default)s)")
-    ap.add_argument("--level", action="store_true", help="append the pre-normalisation level channel")
-    ap.add_argument("--channels", choices=("mix", "both"), default="mix")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--threads", type=int, default=1, help="torch threads of this process (a split uses 1)")
-    ap.add_argument("--workers", type=int, default=1, help="splits (or TPE trials) trained at once")
+                    help="TPE trials, --workers at once (resumable; default 0: no search)")
+    ap.add_argument("--tpe-task", choices=("material", "weight"), default="material",
+                    help="the net whose hyperparameters TPE searches (default %(default)s)")
+    ap.add_argument("--max-epochs", type=int, default=50,
+                    help="at most this many epochs a net; early stopping ends sooner (default %(default)s)")
+    ap.add_argument("--level", action="store_true",
+                    help="append the pre-normalisation level channel (default: the paper's MFCC alone)")
+    ap.add_argument("--channels", choices=("mix", "both"), default="mix",
+                    help="MFCC of the two ears' mix, or of each ear (default %(default)s)")
+    ap.add_argument("--seed", type=int, default=0, help="the splits' and the nets' seed (default %(default)s)")
+    ap.add_argument("--threads", type=int, default=1,
+                    help="torch threads of this process (a split uses 1; default %(default)s)")
+    ap.add_argument("--workers", type=int, default=1,
+                    help="splits (or TPE trials) trained at once (default %(default)s)")
     ap.add_argument("--executor", choices=EXECUTORS, default="local",
-                    help="local processes, or Ray tasks (pip install 'nico-shake[scale]')")
+                    help="local processes, or Ray tasks (pip install 'nico-shake[scale]'; default %(default)s)")
     ap.add_argument("--ray-address", default=None, help="a running Ray cluster (default: start Ray here)")
-    ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar or log lines (default: show them)")
     args = ap.parse_args(argv)
     if args.test_takes is not None and args.split != "take":
         ap.error("--test-takes is for --split take")

@@ -59,9 +59,11 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--data", type=Path, required=True, help="an imported dataset with two or more takes")
     ap.add_argument("--init", type=Path, required=True, help="the simulator-trained streaming checkpoint")
     ap.add_argument("--seeds", type=int, default=3, help="training seeds per choice of takes (default %(default)s)")
-    ap.add_argument("--max-epochs", type=int, default=40, help="(default %(default)s)")
-    ap.add_argument("--out", type=Path, default=Path("runs/pretraining"), help="(default %(default)s)")
-    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--max-epochs", type=int, default=40,
+                    help="at most this many epochs a core; early stopping ends sooner (default %(default)s)")
+    ap.add_argument("--out", type=Path, default=Path("runs/pretraining"),
+                    help="the folder for pretraining.json and .md (default %(default)s)")
+    ap.add_argument("--threads", type=int, default=1, help="torch threads (default %(default)s)")
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
     data = load_clips(args.data)
