@@ -17,7 +17,7 @@ COMMITTED = ROOT / RESULTS / "NicoShake-v1" / "baselines.json"
 FLIPS = 0.005  # of a row's episodes may differ from the committed file (float32 beliefs crossing a threshold)
 ROW_KEYS = {"task", "policy", "algo", "kind", "seeds", "n_timesteps", "mean_return", "mean_return_ci95", "iqm_return",
             "iqm_return_ci95", "accuracy", "accuracy_ci95", "mean_shakes", "mean_seconds", "episodes", "chosen_rule",
-            "vs_rule", "return_diff", "return_diff_ci95", "benchmark", "benchmark_manifest_sha256"}
+            "vs_rule", "return_diff", "return_diff_ci95", "return_terms", "benchmark", "benchmark_manifest_sha256"}
 
 
 def _differing(mine: dict, theirs: dict) -> int:
@@ -52,6 +52,7 @@ def test_the_committed_page_is_what_the_committed_files_make():
         assert {k: v for k, v in mine.items() if not isinstance(v, float | list)} == \
                {k: v for k, v in theirs.items() if not isinstance(v, float | list)}
         assert mine["mean_return"] == pytest.approx(theirs["mean_return"], abs=1e-9)
+        assert sum(mine["return_terms"].values()) == pytest.approx(mine["mean_return"], abs=1e-9)
     for task in {r["task"] for r in rows}:
         assert sum(r["chosen_rule"] for r in rows if r["task"] == task) == 1
 

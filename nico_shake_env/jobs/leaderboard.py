@@ -154,9 +154,20 @@ def _groups(plan: list[list]) -> tuple[list, list]:
     return [(c, h) for c, h, *_ in plan], [c for c, *_ in plan]
 
 
+def _return_terms(ret, correct, seconds, costs) -> dict:
+    """Where a row's mean return goes (episodes' columns, any shape ending in the episodes; ``costs`` each
+    episode's cost per second): ``material``, +1 right and -1 wrong (the env's reward and ``wrong_penalty``),
+    ``time``, minus the cost of the seconds shaken, and ``weight``, the rest (minus half the relative weight
+    error)."""
+    material = float(np.mean(2.0 * np.asarray(correct, dtype=float) - 1.0))
+    time = -float(np.mean(np.asarray(seconds, dtype=float) * np.asarray(costs, dtype=float)))
+    return {"material": material, "weight": float(np.mean(ret)) - material - time, "time": time}
+
+
 def _baseline_row(task: str, name: str, kind: str, cols: dict, plan: list, chosen: str, bench: dict,
-                  rule: dict) -> dict:
-    """A rule's (or an oracle's) row, with its paired difference from ``rule`` (the chosen rule's columns)."""
+                  rule: dict, costs: list) -> dict:
+    """A rule's (or an oracle's) row, with its paired difference from ``rule`` (the chosen rule's columns) and
+    where its return goes (:func:`_return_terms`, ``costs`` each episode's)."""
     groups, strata = _groups(plan)
     ret = np.asarray(cols["ret"], dtype=float)
     mean, ci = paired_bootstrap(ret, groups, strata)
@@ -167,10 +178,12 @@ def _baseline_row(task: str, name: str, kind: str, cols: dict, plan: list, chose
             "accuracy": correct / len(ret), "accuracy_ci95": list(wilson_interval(correct, len(ret))),
             "mean_shakes": float(np.mean(cols["shakes"])), "mean_seconds": float(np.mean(cols["seconds"])),
             "episodes": len(ret), "chosen_rule": name == chosen, "vs_rule": chosen, "return_diff": diff[0],
-            "return_diff_ci95": list(diff[1]), **bench}
+            "return_diff_ci95": list(diff[1]),
+            "return_terms": _return_terms(ret, cols["correct"], cols["seconds"], costs), **bench}
 
 
-def _learned_row(task: str, algo: str, seeds: list[dict], rule: dict, plan: list, chosen: str, bench: dict) -> dict:
+def _learned_row(task: str, algo: str, seeds: list[dict], rule: dict, plan: list, chosen: str, bench: dict,
+                 costs: list) -> dict:
     groups, strata = _groups(plan)
     for s in seeds:
         if s["plan"] != plan or s["benchmark_manifest_sha256"] != bench["benchmark_manifest_sha256"]:
@@ -192,7 +205,8 @@ def _learned_row(task: str, algo: str, seeds: list[dict], rule: dict, plan: list
             "mean_shakes": float(np.mean([s["episodes"]["shakes"] for s in seeds])),
             "mean_seconds": float(np.mean([s["episodes"]["seconds"] for s in seeds])),
             "episodes": ret.shape[1], "chosen_rule": False, "vs_rule": chosen, "return_diff": diff,
-            "return_diff_ci95": list(diff_ci), **bench}
+            "return_diff_ci95": list(diff_ci),
+            "return_terms": _return_terms(ret, correct, [s["episodes"]["seconds"] for s in seeds], costs), **bench}
 
 
 def _oracle(base: dict, bins: dict | None) -> dict:
@@ -230,13 +244,16 @@ def leaderboard_rows(results: Path = RESULTS) -> list[dict]:
         task, plan, chosen = base["task"], base["plan"], base["chosen_rule"]["name"]
         bench = {k: base[k] for k in ("benchmark", "benchmark_manifest_sha256")}
         for name, p in base["policies"].items():
-            rows.append(_baseline_row(task, name, p["kind"], p, plan, chosen, bench, base["policies"][chosen]))
+            rows.append(_baseline_row(task, name, p["kind"], p, plan, chosen, bench, base["policies"][chosen],
+                                      base["cost_per_second"]))
         for name, cols in _oracles(base).items():
-            rows.append(_baseline_row(task, name, "oracle", cols, plan, chosen, bench, base["policies"][chosen]))
+            rows.append(_baseline_row(task, name, "oracle", cols, plan, chosen, bench, base["policies"][chosen],
+                                      base["cost_per_second"]))
         for folder in sorted(p for p in base_file.parent.iterdir() if p.is_dir()):
             seeds = [json.loads(f.read_text()) for f in sorted(folder.glob("seed*.json"))]
             if seeds:
-                rows.append(_learned_row(task, folder.name, seeds, base["policies"][chosen], plan, chosen, bench))
+                rows.append(_learned_row(task, folder.name, seeds, base["policies"][chosen], plan, chosen, bench,
+                                         base["cost_per_second"]))
     return rows
 
 
@@ -305,10 +322,32 @@ def _page(rows: list[dict], results: Path, claimed: dict) -> str:
                     f"chosen rule: {diff(c['return_diff'], c['return_diff_ci95'])}; the oracle `{c['oracle']}` "
                     f"minus the chosen rule: {diff(c['oracle_gap'], c['oracle_gap_ci95'])}; share of that gap "
                     f"closed: {gap}.", ""]
+        out += _terms_section(rule, [r for r in mine if r["kind"] == "oracle"], learned[:1],
+                              [r for r in mine if r["kind"] == "fixed"])
         out += [f"![accuracy against seconds]({_pareto_name(results, task)})", ""]
         if task in TASKS and TASKS[task].core_reports:
             out += _core_section(Path(TASKS[task].core_reports), results.parent)
     return "\n".join(out)
+
+
+def _terms_section(rule: dict, oracles: list[dict], learned: list[dict], fixed: list[dict]) -> list[str]:
+    """Where the return of the chosen rule, the oracles and the best learned row goes (:func:`_return_terms`), and
+    each term at its best over the ``fixed`` rules (every shake count at every movement): their best accuracy and
+    weight error at the time of the quickest, what the core's hearing leaves to gain from shaking better."""
+    out = ["Where the return goes: +1 right and -1 wrong (material), minus half the relative weight error "
+           "(weight), minus the cost of the seconds shaken (time).", "",
+           "| policy | return | material | weight | time |", "|---|---|---|---|---|"]
+    for r in [rule, *oracles, *learned]:
+        t = r["return_terms"]
+        out.append(f"| {r['policy']} | {r['mean_return']:.3f} | {t['material']:+.3f} | {t['weight']:+.3f} | "
+                   f"{t['time']:+.3f} |")
+    bound = {k: max(r["return_terms"][k] for r in fixed) for k in ("material", "weight", "time")}
+    out.append(f"| bound: each term at its best over the fixed rules | {sum(bound.values()):.3f} | "
+               f"{bound['material']:+.3f} | {bound['weight']:+.3f} | {bound['time']:+.3f} |")
+    return [*out, "", "The last row takes each term at its best over the fixed rules (every shake count at every "
+            "movement): their best accuracy and weight error at the time of one shake. It is "
+            f"{sum(bound.values()) - rule['mean_return']:+.3f} over the chosen rule: what this core's hearing leaves "
+            "to gain from shaking better, unless mixing movements hears more than any one movement does.", ""]
 
 
 def _core_section(folder: Path, page_dir: Path) -> list[str]:
@@ -464,7 +503,7 @@ def score(*, model: Path | None = None, policy: str | None = None, name: str | N
     chosen = base["chosen_rule"]["name"]
     row = _learned_row(task, label, [{"plan": base["plan"], "seed": 0, "n_timesteps": None, "episodes":
                                       _columns(episodes), "algo": None, **bench}],
-                       base["policies"][chosen], base["plan"], chosen, bench)
+                       base["policies"][chosen], base["plan"], chosen, bench, base["cost_per_second"])
     algo_name = getattr(made[label], "algo", None) if model is not None else None
     return {**row, "algo": SB3_NAMES.get(algo_name, algo_name), "kind": getattr(made[label], "kind", "yours")}
 
