@@ -27,9 +27,8 @@ PACKAGE_DATA = (  # the non-Python files an episode reads (globs, relative to th
     "nico_shake_env/assets/noise/*.flac",
     "classifiers/checkpoints/default.pt",
     "classifiers/checkpoints/noisy-room.pt",
-    *(f"nico_shake_env/canonical/NicoShake-v1/{split}/{name}" for split in ("agent-train", "validation", "benchmark")
-      for name in ("dataset.json", "manifest.csv", "embeddings/*.npz", "embeddings/*.json")),
-    *(f"nico_shake_env/canonical/NicoShakeNoisyRoom-v0/{split}/{name}" for split in ("agent-train", "validation")
+    *(f"nico_shake_env/canonical/{task}/{split}/{name}" for task in ("NicoShake-v1", "NicoShakeNoisyRoom-v0")
+      for split in ("agent-train", "validation", "benchmark")
       for name in ("dataset.json", "manifest.csv", "embeddings/*.npz", "embeddings/*.json")),
     "nico_shake_env/canonical/index.json",
 )
