@@ -1,18 +1,27 @@
 """How well a sensing core hears a dataset it never heard: ``python -m classifiers.report --data DIR [--out DIR]``.
 
-For the shipped core or ``--checkpoint PT`` (its own label set: the dataset's materials must be among them):
-accuracy, expected calibration error, target MAE and NLL after 1, 2, 4 and 8 shakes of one hand-over (8
-random orders per hand-over, movements mixed), and the table of accuracy per movement and shake count,
-where n shakes are n clips of ONE movement from ONE hand-over, as a fixed policy hears them. ``--gain-bands W``
-gives the same figures after 1, 2, 4 and 8 shakes per band of width W of the noise gain each hand-over was
-recorded at (``record --noise-gain``); ``--noise-gains LIST`` the accuracy and MAE after one shake with the
-paper's external noise mixed into every clip at each gain (as its Fig. 4). With ``--out`` all go to
-``report.json``: ``{"by_shakes": {"1": {...}, ...}, "by_movement": {"45deg-1.5Hz": {"1": accuracy, ..., "8": ...},
-...}, "accumulation", "by_gain_band", "by_noise_gain", "labels", "target", "data", "checkpoint"}``, where
-``accumulation`` says whether accuracy ever falls by more than 0.02 from one shake count to the next, or ends
-below its start.
-Use it on recordings of another seed (``data/benchmark``) or of the robot; the core's own training set is
-refused.
+For the shipped core or ``--checkpoint PT`` (its own label set: the dataset's materials must be among them), on
+every clip of ``DIR`` or, with ``--split take --test-takes LIST``, on those takes alone (the takes
+``train_default --test-takes`` held out of the same import):
+
+- the target's error in its name and unit (:func:`~classifiers.train_streaming.recording_errors`): per clip
+  heard alone over every clip, per recording after all its clips, and after k clips for every k a recording has,
+  with the number of recordings each k covers;
+- after 1, 2, 4 and 8 shakes (``--shakes``) of one recording (8 random orders each, movements mixed): accuracy
+  and expected calibration error (for a core of two labels or more), target MAE and NLL, and the recordings each
+  count covers (a count longer than some recordings says so);
+- with two labels or more, the accuracy per movement and shake count, where n shakes are n clips of ONE movement
+  from ONE recording, as a fixed policy hears them, and ``accumulation``: whether accuracy ever falls by more
+  than 0.02 from one shake count to the next, or ends below its start;
+- ``--gain-bands W``: the figures after 1, 2, 4 and 8 shakes per band of width W of the noise gain each hand-over
+  was recorded at (``record --noise-gain``); ``--noise-gains LIST``: the accuracy and MAE after one shake with the
+  paper's external noise mixed into every clip at each gain (as its Fig. 4).
+
+With ``--out`` all go to ``report.json``: ``{"target": {"name", "unit"}, "unit", "mae_per_clip", "clips",
+"mae_per_recording", "recordings", "mae_after_k", "by_shakes", "by_movement", "accumulation", "by_gain_band",
+"by_noise_gain", "labels", "test_takes", "data", "checkpoint"}``. Clips the core trained on are refused, named:
+those of a checkpoint's ``metrics.trained_on`` (the same audio imported again included), or for a checkpoint
+without it its training manifest.
 """
 
 from __future__ import annotations
