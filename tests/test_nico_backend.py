@@ -123,8 +123,9 @@ def test_targets_beyond_the_joint_limits_are_clamped_in_our_layer(backend):
     sent, _ = backend.arm.set_target("l_elbow_y", 150.0, 50.0)
     lo, hi = CFG.limits["l_elbow_y"]
     assert sent == hi == 100 and elbow.goal_position == pytest.approx(hi)  # pypot's register got the limit
-    backend.arm.move({"l_wrist_z": -400.0}, 200)
-    assert backend.arm.position("l_wrist_z") == pytest.approx(CFG.limits["l_wrist_z"][0])
+    backend.arm.move({"l_wrist_z": -400.0}, 200)  # returns once within the reach tolerance of what it sent
+    assert backend._robot.l_wrist_z.goal_position == pytest.approx(CFG.limits["l_wrist_z"][0])
+    assert _near(backend.arm.position("l_wrist_z"), CFG.limits["l_wrist_z"][0])
     assert ("l_elbow_y", 150.0, 100.0) in backend.arm.clamped and ("l_wrist_z", -400.0, -90.0) in backend.arm.clamped
     with pytest.raises(ValueError, match="finite"):
         backend.arm.set_target("l_elbow_y", float("nan"), 10)
