@@ -50,7 +50,7 @@ from .clips import featurize
 from .data import LoadedData, load_clips
 from .features import FeatureSettings
 from .networks import PaperNet
-from .splits import split_by_handover
+from .splits import split_by_handover, take_indices
 from .tpe import run_tpe
 from .train_paper import predict_paper, train_paper
 
@@ -78,12 +78,10 @@ def make_split(data: LoadedData, mode: str, rng: np.random.Generator, fold: int 
     n = len(data.clips)
     groups = np.array([c.group for c in data.clips])
     if mode == "take":
-        takes = np.asarray(data.takes)
         names = sorted(set(data.takes))
         chosen = list(test_takes) if test_takes is not None else [names[fold % len(names)]]
-        if unknown := sorted(set(chosen) - set(names)):
-            raise ValueError(f"test takes {unknown} are not in the data, whose takes are {names}")
-        rest, test = np.flatnonzero(~np.isin(takes, chosen)), np.flatnonzero(np.isin(takes, chosen))
+        test = take_indices(data.takes, chosen)
+        rest = np.setdiff1d(np.arange(n), test)
         if not len(rest):
             raise ValueError(f"test takes {chosen} leave no take to train on (the data's takes are {names})")
         train, val = split_by_handover(groups[rest], np.asarray(data.capsules)[rest], rng, split_sizes(n)[1])

@@ -71,7 +71,7 @@ def take_indices(takes: Sequence[int], chosen: Sequence[int], option: str = "--t
     not there)."""
     names = sorted(set(int(t) for t in takes))
     if unknown := sorted(set(chosen) - set(names)):
-        raise ValueError(f"{option}: takes {unknown} are not in the data, whose takes are {names}")
+        raise ValueError(f"{option}: test takes {unknown} are not in the data, whose takes are {names}")
     return np.flatnonzero(np.isin(np.asarray(takes), list(chosen)))
 
 

@@ -119,7 +119,7 @@ def test_streaming_core_trains_and_reports_on_held_out_takes_of_one_import(ramp,
             r"materials \['messing_nut_M4'.*not in the label list.*core's labels")
     refused(report_main, ["--data", str(ramp / "cut"), "--checkpoint", str(tmp_path / "ramp.pt"), "--split", "take",
                           "--test-takes", "9"],
-            r"--test-takes: takes \[9\] are not in the data, whose takes are \[1, 2, 3, 4\]")
+            r"--test-takes: test takes \[9\] are not in the data, whose takes are \[1, 2, 3, 4\]")
 
 
 def test_a_numeric_target_validates_on_a_recording_of_every_label_and_reports_in_its_unit(matchbox, tmp_path, capsys):

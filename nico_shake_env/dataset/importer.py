@@ -18,9 +18,17 @@ names (``--pattern``) whose named groups are the same columns:
   file-name order (so adding or removing a file renumbers the files after it: a rerun counts that as a change);
 - ``capsule_id``: the container, default the material.
 
-Everything is checked before the first clip is written: every file needs labels (labels for files not in SRC
-are ignored and named in the summary), and every file must be readable audio with at least one frame, no NaN or
-inf and no sample beyond full scale (|x| > 1; only the small overshoot that resampling makes is clipped).
+Everything is checked before the first clip is written: every file needs labels (unless ``--skip-unlabelled``;
+labels for files not in SRC are ignored and named in the summary), and every file must be readable audio with at
+least one frame, no NaN or inf and no sample beyond full scale (|x| > 1; only the small overshoot that resampling
+makes is clipped).
+
+``--takes LIST`` and ``--include REGEX`` import the files of those takes, or whose whole name matches, alone;
+``--skip-unlabelled`` leaves out the files the labels do not cover (counted and named in the summary) instead of
+refusing them. ``--reference`` copies no audio: the manifest references each clip in its source, which is checked
+against its sha256 whenever a clip is read (``dataset.json``'s ``"audio": "referenced"``). A new dataset is
+written into ``.<out>.importing`` beside ``--out`` and renamed once whole, so a failed import leaves no folder
+that looks like a dataset.
 
 Running the import again resumes it. Each clip records the sha256 of its source; a source whose audio or labels
 differ from what its clips hold, or that is gone from SRC, is changed: the import refuses, naming them, unless

@@ -94,6 +94,12 @@ def _bins_return(runs: dict[str, list[Episode]], by_bin: list[str], key: str, ed
     return float(np.mean([runs[by_bin[b]][i].ret for i, b in enumerate(bins)]))
 
 
+def _spread(env, key: str) -> tuple[float, float] | None:
+    """The range :func:`_bin_returns` prices condition ``key`` over: the costs' on ``env``; None for a condition
+    that is counted."""
+    return condition_range(env) if key == COST else None
+
+
 def _edges(env, key: str, bins: int, runs: dict[str, list[Episode]]) -> list[float]:
     """:func:`~.baselines.condition_edges` of ``key`` over the values ``runs``' episodes hold."""
     return condition_edges(env, key, bins, [getattr(e, key) for e in next(iter(runs.values()))])
@@ -108,7 +114,7 @@ def choose_bins(env, agent_runs: dict[str, list[Episode]], validation_runs: dict
     (:data:`~.baselines.TRUTH`, the noise gain) and each material's rule per bin of it, which the noise oracle
     plays."""
     key = condition_key(env)
-    spread = condition_range(env) if key == COST else None
+    spread = _spread(env, key)
     scores, choices = {}, {}
     for n in BIN_COUNTS:
         edges = _edges(env, key, n, agent_runs)
@@ -167,7 +173,7 @@ def choose_rules(agent_data: Path, task: dict, *, noise_gain: float = 0.0, capsu
             heard += rollout(fill_rules(one, _choose_fill(others)), env, fold)
             if conditions is not None:
                 key, edges = conditions["key"], conditions["edges"]
-                by_bin = _choose_bins(others, key, edges, condition_range(env) if key == COST else None)[0]
+                by_bin = _choose_bins(others, key, edges, _spread(env, key))[0]
                 binned += rollout(condition_rules(one, key, edges, by_bin), env, fold)
         runs[InfoGainPolicy.name], runs[FillRulePolicy.name] = crossed, heard
         if conditions is not None:

@@ -36,10 +36,11 @@ from ..dataset import open_dataset
 from ..dataset.embeddings_file import cache_file, read_embeddings, write_embeddings
 from ..dataset.format import sha256_of
 from ..dataset.writer import write_manifest
+from ..envs.conditions import NOISY_ROOM_GAINS
 from ..package_data import CANONICAL_INDEX, canonical_path
 from ..record import Episode, record
 
-__all__ = ["GRID_SHAKES", "ROOMS", "SENSING_DATA_SEED", "SPLITS", "TASK", "TASKS", "TASK_COST", "Part", "Split",
+__all__ = ["GRID_SHAKES", "SENSING_DATA_SEED", "SPLITS", "TASK", "TASKS", "TASK_COST", "Part", "Split",
            "Task", "build", "data_path", "data_sensing", "main", "write_index"]
 
 TASK = DEFAULT_ENV_ID  # the quiet task, whose data these are
@@ -85,7 +86,6 @@ SPLITS = {s.name: s for s in (
     Split("benchmark", (Part(13, 4), Part(14, 4)),
           "the benchmark every figure is measured on: 8 hand-overs of every capsule over 2 recording seeds"),
 )}
-ROOMS = (0.0, 0.2)  # NicoShakeNoisyRoom-v0's noise gains (nico_shake_env.envs.conditions.NOISY_ROOM_GAINS)
 
 
 @dataclass(frozen=True)
@@ -103,9 +103,9 @@ class Task:
 TASKS = {t.name: t for t in (
     Task(TASK, SPLITS),
     Task("NicoShakeNoisyRoom-v0", {s.name: s for s in (
-        Split("agent-train", (Part(22, 4, ROOMS),), SPLITS["agent-train"].why),
-        Split("validation", (Part(30, 4, ROOMS),), SPLITS["validation"].why),
-        Split("benchmark", (Part(43, 4, ROOMS), Part(44, 4, ROOMS)), SPLITS["benchmark"].why),
+        Split("agent-train", (Part(22, 4, NOISY_ROOM_GAINS),), SPLITS["agent-train"].why),
+        Split("validation", (Part(30, 4, NOISY_ROOM_GAINS),), SPLITS["validation"].why),
+        Split("benchmark", (Part(43, 4, NOISY_ROOM_GAINS), Part(44, 4, NOISY_ROOM_GAINS)), SPLITS["benchmark"].why),
     )}, str(NOISY_ROOM_CHECKPOINT), "results/noisy-room"),
 )}
 

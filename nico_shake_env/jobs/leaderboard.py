@@ -294,8 +294,8 @@ def _page(rows: list[dict], results: Path, claimed: dict) -> str:
             shown.append(rule)
         for r in shown:
             minus = "" if r["chosen_rule"] else diff(r["return_diff"], r["return_diff_ci95"])
-            what = "chosen rule" if r["chosen_rule"] else "oracle" if r["kind"] == "oracle" else "best " + r["kind"]
-            out.append(f"| {r['policy']} ({what}) | - | - | - "
+            label = "chosen rule" if r["chosen_rule"] else "oracle" if r["kind"] == "oracle" else "best " + r["kind"]
+            out.append(f"| {r['policy']} ({label}) | - | - | - "
                        f"| {ci(r, 'mean_return')} | - | {ci(r, 'accuracy')} | {r['mean_shakes']:.2f} | "
                        f"{r['mean_seconds']:.2f} | {minus} |")
         out += ["", "A learned row's intervals resample training seeds and hand-overs at once (a new seed on new "
