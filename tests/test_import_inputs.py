@@ -148,6 +148,17 @@ def test_a_referencing_import_copies_no_audio_and_checks_its_sources_at_every_re
         open_dataset(tmp_path / "ref").audio(b)
     _refused_by_import(src, tmp_path / "ref", DatasetError, "cannot resume, the dataset was made with other settings",
                        reference=False)
+    manifest = tmp_path / "ref" / "manifest.csv"  # a manifest edited to reach outside the imported folder
+    manifest.write_text(manifest.read_text().replace(",a.wav,", ",../a.wav,"))
+    edited = open_dataset(tmp_path / "ref")
+    a = next(i for i, r in enumerate(edited.rows) if r.clip_id == "a_c000")
+    with pytest.raises(DatasetError, match=r"a_c000\): field 'source' '\.\./a\.wav' is not a file name of the"):
+        edited.audio(a)
+
+
+def test_an_include_that_is_no_regular_expression_is_refused_naming_it(src, tmp_path):
+    _refused_by_import(src, tmp_path / "ds", ValueError, r"include \(--include\) '\[a' is not a regular expression",
+                       include="[a")
 
 
 def _relabel(**rows):

@@ -149,6 +149,17 @@ def test_a_numeric_target_validates_on_a_recording_of_every_label_and_reports_in
     assert "3 shakes: 0 of the 4 recordings have 3 clips or more" in capsys.readouterr().out
 
 
+@pytest.mark.parametrize("options, message", [
+    (["--split", "take"], r"--split take: give the takes to hold out with --test-takes"),
+    (["--test-takes", "3"], r"--test-takes is for --split take"),
+    (["--split", "take", "--test-takes", "3,x"], r"--test-takes must be comma-separated integers >= 0, got '3,x'"),
+])
+def test_the_split_options_are_refused_naming_the_option(matchbox, tmp_path, refused, options, message):
+    for main in (train_default_main, report_main):  # before any clip is read, any core trained or anything written
+        refused(main, ["--data", str(matchbox[0]), "--out", str(tmp_path / main.__module__), *options], message)
+    assert not list(tmp_path.iterdir())
+
+
 def test_the_plain_labelling_validates_on_the_recordings_one_capsule_id_per_count_would():
     from classifiers.clips import Clip
     from classifiers.splits import core_split
